@@ -1,0 +1,361 @@
+#include "gridlight/calibration/rig_file.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "gridlight/core/error.hpp"
+
+namespace gridlight {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Reads one file, or one in-memory text, with every failure turned into a FileError.
+class Reader {
+ public:
+  Reader(const cv::FileStorage& fs, std::string name) : fs_(fs), name_(std::move(name)) {}
+
+  const std::string& name() const { return name_; }
+  cv::FileNode root() const { return fs_.root(); }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
+    throw FileError(name_, key, problem);
+  }
+
+  cv::FileNode node(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::FileNode n = parent[key];
+    if (n.empty() || n.isNone()) fail(path, "missing");
+    return n;
+  }
+
+  cv::Mat matrix(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::FileNode n = node(parent, key, path);
+    cv::Mat m;
+    try {
+      if (n.isSeq()) {
+        std::vector<double> v;
+        n >> v;
+        m = cv::Mat(v, true).reshape(1, 1);
+      } else {
+        n >> m;
+      }
+    } catch (const cv::Exception&) {
+      fail(path, "not a matrix or a list of numbers");
+    }
+    if (m.empty()) fail(path, "not a matrix or a list of numbers");
+    m.convertTo(m, CV_64F);
+    for (auto it = m.begin<double>(); it != m.end<double>(); ++it) {
+      if (!std::isfinite(*it)) fail(path, "contains a non-finite value");
+    }
+    return m;
+  }
+
+  cv::Matx33d matx33(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::Mat m = matrix(parent, key, path);
+    if (m.total() != 9) fail(path, "expected a 3x3 matrix, got " + shape(m));
+    return cv::Matx33d(m.reshape(1, 3));
+  }
+
+  cv::Vec3d vec3(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::Mat m = matrix(parent, key, path);
+    if (m.total() != 3 || (m.rows != 1 && m.cols != 1)) fail(path, "expected 3 values, got " + shape(m));
+    return {m.at<double>(0), m.at<double>(1), m.at<double>(2)};
+  }
+
+  std::vector<double> distortion(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::Mat m = matrix(parent, key, path);
+    if (m.rows != 1 && m.cols != 1) fail(path, "expected a row or column of coefficients, got " + shape(m));
+    const size_t n = m.total();
+    if (n != 4 && n != 5 && n != 8 && n != 12) {
+      fail(path, "expected 4, 5, 8 or 12 distortion coefficients, got " + std::to_string(n));
+    }
+    return std::vector<double>(m.begin<double>(), m.end<double>());
+  }
+
+  double number(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::FileNode n = node(parent, key, path);
+    if (!n.isReal() && !n.isInt()) fail(path, "expected a number");
+    const double v = static_cast<double>(n);
+    if (!std::isfinite(v)) fail(path, "non-finite value");
+    return v;
+  }
+
+  cv::Size size_of(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const cv::Mat m = matrix(parent, key, path);
+    if (m.total() != 2) fail(path, "expected [width, height], got " + shape(m));
+    const double w = m.at<double>(0), h = m.at<double>(1);
+    if (w < 1 || h < 1 || w != std::floor(w) || h != std::floor(h)) fail(path, "image size must be positive integers");
+    return {static_cast<int>(w), static_cast<int>(h)};
+  }
+
+  static std::string shape(const cv::Mat& m) { return std::to_string(m.rows) + "x" + std::to_string(m.cols); }
+
+ private:
+  const cv::FileStorage& fs_;
+  std::string name_;
+};
+
+CameraIntrinsics intrinsics_from_K(const Reader& r, const cv::Matx33d& K, const std::string& key) {
+  if (K(1, 0) != 0 || K(2, 0) != 0 || K(2, 1) != 0 || K(2, 2) != 1) {
+    r.fail(key, "not an intrinsic matrix (expected [fx s cx; 0 fy cy; 0 0 1])");
+  }
+  if (std::abs(K(0, 1)) > 1e-9 * K(0, 0)) r.fail(key, "skew is not supported");
+  CameraIntrinsics in;
+  in.fx = K(0, 0);
+  in.fy = K(1, 1);
+  in.cx = K(0, 2);
+  in.cy = K(1, 2);
+  if (!(in.fx > 0) || !(in.fy > 0)) r.fail(key, "focal lengths must be positive");
+  return in;
+}
+
+RigidTransform read_extrinsics(const Reader& r, const cv::FileNode& parent, const std::string& prefix) {
+  RigidTransform T;
+  T.R = r.matx33(parent, "R", prefix + "R");
+  if (!is_rotation(T.R, 1e-5)) r.fail(prefix + "R", "not a rotation matrix (R^T R != I or det != 1)");
+  T.t = r.vec3(parent, "T", prefix + "T");
+  if (cv::norm(T.t) <= 0) r.fail(prefix + "T", "zero baseline");
+  return T;
+}
+
+// Any remaining inconsistency (size missing, etc.) is reported against the file.
+void finish(const Reader& r, RigCalibration& rig, const RigLoadOptions& options) {
+  if (options.camera_size.area() > 0) rig.camera.image_size = options.camera_size;
+  if (options.projector_size.area() > 0) rig.projector.image_size = options.projector_size;
+  try {
+    rig.check();
+  } catch (const InvalidArgument& e) {
+    r.fail("", e.what());
+  }
+}
+
+LoadedRig read_gridlight(const Reader& r, const RigLoadOptions& options) {
+  const cv::FileNode root = r.root();
+  const double version = r.number(root, "version", "version");
+  if (version != kGridlightRigFormatVersion) {
+    r.fail("version", "unknown format version " + std::to_string(static_cast<int>(version)) +
+                          " (this build reads version " + std::to_string(kGridlightRigFormatVersion) + ")");
+  }
+  LoadedRig out;
+  out.format = RigFileFormat::kGridlight;
+  const cv::FileNode units = root["units"];
+  if (!units.empty()) {
+    if (!units.isString()) r.fail("units", "expected a string");
+    out.rig.units = static_cast<std::string>(units);
+  }
+  for (const char* device : {"camera", "projector"}) {
+    const cv::FileNode d = r.node(root, device, device);
+    const std::string p = std::string(device) + ".";
+    CameraIntrinsics in;
+    in.image_size = {static_cast<int>(r.number(d, "width", p + "width")), static_cast<int>(r.number(d, "height", p + "height"))};
+    if (in.image_size.width < 1 || in.image_size.height < 1) r.fail(p + "width", "image size must be positive");
+    in.fx = r.number(d, "fx", p + "fx");
+    in.fy = r.number(d, "fy", p + "fy");
+    if (!(in.fx > 0)) r.fail(p + "fx", "focal length must be positive");
+    if (!(in.fy > 0)) r.fail(p + "fy", "focal length must be positive");
+    in.cx = r.number(d, "cx", p + "cx");
+    in.cy = r.number(d, "cy", p + "cy");
+    if (!d["distortion"].empty()) in.distortion = r.distortion(d, "distortion", p + "distortion");
+    (std::string(device) == "camera" ? out.rig.camera : out.rig.projector) = in;
+  }
+  out.rig.prj_from_cam = read_extrinsics(r, r.node(root, "prj_from_cam", "prj_from_cam"), "prj_from_cam.");
+  finish(r, out.rig, options);
+  out.description = r.name() + " (Gridlight rig v" + std::to_string(kGridlightRigFormatVersion) + ")";
+  return out;
+}
+
+LoadedRig read_procamcalib(const Reader& r, const RigLoadOptions& options, const std::string& path) {
+  const cv::FileNode root = r.root();
+  LoadedRig out;
+  out.format = RigFileFormat::kProCamCalib;
+  out.rig.camera = intrinsics_from_K(r, r.matx33(root, "camK", "camK"), "camK");
+  out.rig.camera.distortion = r.distortion(root, "camKc", "camKc");
+  out.rig.projector = intrinsics_from_K(r, r.matx33(root, "prjK", "prjK"), "prjK");
+  out.rig.projector.distortion = r.distortion(root, "prjKc", "prjKc");
+  // 1-based pixel indices in the file: centre of the first pixel is (1,1) there, (0,0) here.
+  out.rig.camera.cx -= 1.0;
+  out.rig.camera.cy -= 1.0;
+  out.rig.projector.cx -= 1.0;
+  out.rig.projector.cy -= 1.0;
+  out.rig.prj_from_cam = read_extrinsics(r, root, "");
+  std::string sizes = "sizes from options";
+  if (!root["camW"].empty() && !root["prjW"].empty()) {
+    // Our own ProCamCalib output carries the sizes; the original tool's files do not.
+    out.rig.camera.image_size = {static_cast<int>(r.number(root, "camW", "camW")), static_cast<int>(r.number(root, "camH", "camH"))};
+    out.rig.projector.image_size = {static_cast<int>(r.number(root, "prjW", "prjW")), static_cast<int>(r.number(root, "prjH", "prjH"))};
+    sizes = "sizes from the file";
+  } else if (options.camera_size.area() == 0 || options.projector_size.area() == 0) {
+    const fs::path info = path.empty() ? fs::path() : fs::path(path).parent_path() / "calib-info.yml";
+    if (!info.empty() && fs::exists(info)) {
+      cv::FileStorage fsi;
+      try {
+        fsi.open(info.string(), cv::FileStorage::READ);
+      } catch (const cv::Exception&) {
+      }
+      if (!fsi.isOpened()) throw FileError(info.string(), "", "cannot be parsed");
+      const Reader ri(fsi, info.string());
+      out.rig.camera.image_size = {static_cast<int>(ri.number(fsi.root(), "camW", "camW")),
+                                   static_cast<int>(ri.number(fsi.root(), "camH", "camH"))};
+      out.rig.projector.image_size = {static_cast<int>(ri.number(fsi.root(), "prjW", "prjW")),
+                                      static_cast<int>(ri.number(fsi.root(), "prjH", "prjH"))};
+      sizes = "sizes from " + info.filename().string();
+    } else {
+      r.fail("", "ProCamCalib files carry no image sizes: pass them (e.g. --projector WxH) or put calib-info.yml beside it");
+    }
+  }
+  finish(r, out.rig, options);
+  out.description = r.name() + " (ProCamCalib, 1-based pixels converted to 0-based, " + sizes + ")";
+  return out;
+}
+
+LoadedRig read_opencv_stereo(const Reader& r, const RigLoadOptions& options) {
+  const cv::FileNode root = r.root();
+  LoadedRig out;
+  out.format = RigFileFormat::kOpenCvStereo;
+  const std::string k1 = root["K1"].empty() ? "M1" : "K1";
+  const std::string k2 = root["K2"].empty() ? "M2" : "K2";
+  out.rig.camera = intrinsics_from_K(r, r.matx33(root, k1, k1), k1);
+  out.rig.camera.distortion = r.distortion(root, "D1", "D1");
+  out.rig.projector = intrinsics_from_K(r, r.matx33(root, k2, k2), k2);
+  out.rig.projector.distortion = r.distortion(root, "D2", "D2");
+  out.rig.prj_from_cam = read_extrinsics(r, root, "");
+  if (!root["imageSize1"].empty()) out.rig.camera.image_size = r.size_of(root, "imageSize1", "imageSize1");
+  if (!root["imageSize2"].empty()) out.rig.projector.image_size = r.size_of(root, "imageSize2", "imageSize2");
+  if (out.rig.camera.image_size.area() == 0 && options.camera_size.area() == 0) r.fail("imageSize1", "missing");
+  if (out.rig.projector.image_size.area() == 0 && options.projector_size.area() == 0) r.fail("imageSize2", "missing");
+  finish(r, out.rig, options);
+  out.description = r.name() + " (OpenCV stereo calibration)";
+  return out;
+}
+
+LoadedRig read_any(const cv::FileStorage& fs, const std::string& name, const std::string& path,
+                   const RigLoadOptions& options) {
+  const Reader r(fs, name);
+  const cv::FileNode root = fs.root();
+  if (root.empty() || !root.isMap() || root.size() == 0) r.fail("", "empty file, or not a map of keys");
+  const cv::FileNode format = root["format"];
+  if (!format.empty()) {
+    if (!format.isString() || static_cast<std::string>(format) != "gridlight-rig") {
+      r.fail("format", "unknown format (expected 'gridlight-rig')");
+    }
+    return read_gridlight(r, options);
+  }
+  if (!root["camK"].empty()) return read_procamcalib(r, options, path);
+  if (!root["K1"].empty() || !root["M1"].empty()) return read_opencv_stereo(r, options);
+  r.fail("", "unrecognised rig format: expected 'format: gridlight-rig', ProCamCalib keys (camK, prjK, R, T) or "
+             "OpenCV stereo keys (K1/M1, D1, K2/M2, D2, R, T)");
+}
+
+void write_distortion(cv::FileStorage& fs, const std::string& key, const std::vector<double>& d) {
+  std::vector<double> v = d;
+  if (v.empty()) v.assign(4, 0.0);  // formats other than ours require a distortion entry
+  fs << key << cv::Mat(v, true).reshape(1, 1);
+}
+
+}  // namespace
+
+const char* to_string(RigFileFormat format) {
+  switch (format) {
+    case RigFileFormat::kGridlight: return "Gridlight rig";
+    case RigFileFormat::kProCamCalib: return "ProCamCalib";
+    case RigFileFormat::kOpenCvStereo: return "OpenCV stereo";
+  }
+  return "unknown";
+}
+
+LoadedRig load_rig(const std::string& path, const RigLoadOptions& options) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw FileError(path, "", "file not found");
+  if (fs::is_directory(path, ec)) throw FileError(path, "", "is a folder, expected a rig file");
+  if (fs::file_size(path, ec) == 0) throw FileError(path, "", "file is empty");
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw FileError(path, "", "cannot be parsed (truncated or not YAML/XML/JSON)");
+  }
+  if (!fs.isOpened()) throw FileError(path, "", "cannot be opened or parsed");
+  return read_any(fs, path, path, options);
+}
+
+LoadedRig parse_rig(const std::string& text, const std::string& name, const RigLoadOptions& options) {
+  if (text.empty()) throw FileError(name, "", "empty text");
+  cv::FileStorage fs;
+  try {
+    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+  } catch (const cv::Exception&) {
+    throw FileError(name, "", "cannot be parsed");
+  }
+  if (!fs.isOpened()) throw FileError(name, "", "cannot be parsed");
+  return read_any(fs, name, "", options);
+}
+
+void save_rig(const std::string& path, const RigCalibration& rig, RigFileFormat format) {
+  rig.check();
+  const fs::path target(path);
+  const fs::path tmp = target.parent_path() / (".tmp-" + target.filename().string());
+  {
+    cv::FileStorage fs;
+    try {
+      fs.open(tmp.string(), cv::FileStorage::WRITE);
+    } catch (const cv::Exception&) {
+    }
+    if (!fs.isOpened()) throw FileError(path, "", "cannot be written");
+    switch (format) {
+      case RigFileFormat::kGridlight: {
+        fs << "format" << "gridlight-rig";
+        fs << "version" << kGridlightRigFormatVersion;
+        fs << "units" << rig.units;
+        for (const char* device : {"camera", "projector"}) {
+          const CameraIntrinsics& in = std::string(device) == "camera" ? rig.camera : rig.projector;
+          fs << device << "{";
+          fs << "width" << in.image_size.width << "height" << in.image_size.height;
+          fs << "fx" << in.fx << "fy" << in.fy << "cx" << in.cx << "cy" << in.cy;
+          if (!in.distortion.empty()) fs << "distortion" << cv::Mat(in.distortion, true).reshape(1, 1);
+          fs << "}";
+        }
+        fs << "prj_from_cam" << "{" << "R" << cv::Mat(rig.prj_from_cam.R) << "T" << cv::Mat(rig.prj_from_cam.t) << "}";
+        break;
+      }
+      case RigFileFormat::kProCamCalib: {
+        cv::Matx33d camK = rig.camera.K(), prjK = rig.projector.K();
+        camK(0, 2) += 1.0;
+        camK(1, 2) += 1.0;
+        prjK(0, 2) += 1.0;
+        prjK(1, 2) += 1.0;
+        fs << "camK" << cv::Mat(camK);
+        write_distortion(fs, "camKc", rig.camera.distortion);
+        fs << "prjK" << cv::Mat(prjK);
+        write_distortion(fs, "prjKc", rig.projector.distortion);
+        fs << "R" << cv::Mat(rig.prj_from_cam.R) << "T" << cv::Mat(rig.prj_from_cam.t);
+        fs << "camW" << rig.camera.image_size.width << "camH" << rig.camera.image_size.height;
+        fs << "prjW" << rig.projector.image_size.width << "prjH" << rig.projector.image_size.height;
+        break;
+      }
+      case RigFileFormat::kOpenCvStereo: {
+        fs << "K1" << cv::Mat(rig.camera.K());
+        write_distortion(fs, "D1", rig.camera.distortion);
+        fs << "K2" << cv::Mat(rig.projector.K());
+        write_distortion(fs, "D2", rig.projector.distortion);
+        fs << "R" << cv::Mat(rig.prj_from_cam.R) << "T" << cv::Mat(rig.prj_from_cam.t);
+        fs << "imageSize1" << std::vector<int>{rig.camera.image_size.width, rig.camera.image_size.height};
+        fs << "imageSize2" << std::vector<int>{rig.projector.image_size.width, rig.projector.image_size.height};
+        break;
+      }
+    }
+    fs.release();
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw FileError(path, "", "cannot be written (rename failed)");
+  }
+}
+
+}  // namespace gridlight
