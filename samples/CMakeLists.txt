@@ -1,1 +1,1 @@
-# Module not built yet: see the issues.
+add_subdirectory(gridlight)

@@ -1,0 +1,16 @@
+# The `gridlight` command line: one executable, one file per subcommand (cmd_<name>.cpp), each
+# registering itself with the command registry.
+find_package(CLI11 REQUIRED)
+file(GLOB GRIDLIGHT_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(gridlight main.cpp command_registry.cpp cli_util.cpp ${GRIDLIGHT_COMMAND_SOURCES})
+target_include_directories(gridlight PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Every SDK module that exists; a subcommand uses what it needs.
+foreach(lib gridlight_core gridlight_geometry gridlight_calibration gridlight_sim
+            gridlight_structured_light gridlight_features gridlight_tracking gridlight_renderer)
+  if(TARGET ${lib})
+    target_link_libraries(gridlight PRIVATE ${lib})
+  endif()
+endforeach()
+target_link_libraries(gridlight PRIVATE CLI11::CLI11 opencv_imgcodecs opencv_imgproc)
+gridlight_set_warnings(gridlight)
+set_target_properties(gridlight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
