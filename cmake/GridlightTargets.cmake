@@ -1,9 +1,10 @@
 # Helpers that give every Gridlight target the same warnings, layout and test wiring.
 
 # Warnings are errors in project code only: third-party headers come in as SYSTEM includes.
+# maybe-uninitialized is off: GCC 12 reports false positives inside inlined cv::Matx at -O3.
 function(gridlight_set_warnings target)
   target_compile_options(${target} PRIVATE
-    $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Werror -Wno-error=deprecated-declarations>
+    $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Werror -Wno-error=deprecated-declarations -Wno-maybe-uninitialized>
     $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Werror>)
 endfunction()
 
