@@ -95,9 +95,15 @@ class VirtualRig {
                        const RigidTransform& prj_from_world, std::uint64_t frame_index) const;
 
  private:
+  // Undistorted normalized ray (x, y) of every supersample and of every pixel centre.
+  struct RayTable {
+    std::vector<cv::Vec2f> samples;
+    std::vector<cv::Vec2f> centres;
+  };
   RigCalibration rig_;
   Scene scene_;
   VirtualRigOptions options_;
+  RayTable rays_;
 };
 
 // A camera pose with its time stamp.
