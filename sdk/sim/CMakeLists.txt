@@ -3,7 +3,7 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/presets/default-scene.yml GRIDLIGHT_PRESET
 configure_file(src/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp @ONLY)
 
 gridlight_add_library(gridlight_sim
-  SOURCES src/virtual_rig.cpp src/visibility_buffer.cpp src/shapes.cpp src/scene_file.cpp
+  SOURCES src/virtual_rig.cpp src/visibility_buffer.cpp src/shapes.cpp src/scene_file.cpp src/trajectory.cpp
           ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp
   PUBLIC_LINKS gridlight_geometry gridlight_mesh gridlight_calibration opencv_core
   PRIVATE_LINKS opencv_imgproc opencv_imgcodecs)

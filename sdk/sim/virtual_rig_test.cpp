@@ -6,6 +6,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/sim/scene_file.hpp"
+#include "gridlight/sim/trajectory.hpp"
 #include "gridlight/sim/virtual_rig.hpp"
 
 namespace gridlight::sim {
@@ -216,6 +217,29 @@ TEST(VirtualRig, MovingTheCameraKeepsTheProjectorLightOnTheScene) {
   const cv::Vec2f pbv = b.truth.projector_px.at<cv::Vec2f>(static_cast<int>(std::lround(pb.y)), static_cast<int>(std::lround(pb.x)));
   EXPECT_NEAR(pa[0], pbv[0], 1.5);
   EXPECT_NEAR(pa[1], pbv[1], 1.5);
+}
+
+}  // namespace
+}  // namespace gridlight::sim
+
+namespace gridlight::sim {
+namespace {
+
+TEST(Trajectory, OrbitStartsAtTheScanPoseAndKeepsTheTargetCentred) {
+  const cv::Vec3d target(0, 0, 1000);
+  EXPECT_LT(cv::norm(orbit_pose(target, 0, 0).matrix() - cv::Matx44d::eye()), 1e-12);
+  const RigidTransform p = orbit_pose(target, 0.3, -0.2, 1.2);
+  const cv::Vec3d target_in_cam = p.apply(target);
+  EXPECT_NEAR(target_in_cam[0], 0, 1e-9);
+  EXPECT_NEAR(target_in_cam[1], 0, 1e-9);
+  EXPECT_NEAR(target_in_cam[2], 1200, 1e-9);
+  OrbitOptions o;
+  o.frames = 10;
+  const auto traj = orbit_trajectory(target, o);
+  ASSERT_EQ(traj.size(), 10u);
+  EXPECT_DOUBLE_EQ(traj[9].timestamp, 9 / 30.0);
+  o.frames = 0;
+  EXPECT_THROW(orbit_trajectory(target, o), InvalidArgument);
 }
 
 }  // namespace
