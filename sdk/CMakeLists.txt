@@ -1,6 +1,5 @@
 # The SDK core, one target per module, in dependency order. A module joins the build once its
 # folder has a CMakeLists.txt; GRIDLIGHT_SKIP_MODULES leaves some out (for partial builds).
-set(GRIDLIGHT_SKIP_MODULES "" CACHE STRING "SDK modules to leave out of this build")
 foreach(module core geometry mesh calibration sim structured_light features tracking)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST GRIDLIGHT_SKIP_MODULES)
     add_subdirectory(${module})

@@ -4,6 +4,7 @@ find_package(CLI11 REQUIRED)
 file(GLOB GRIDLIGHT_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_executable(gridlight main.cpp command_registry.cpp cli_util.cpp ${GRIDLIGHT_COMMAND_SOURCES})
 target_include_directories(gridlight PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(gridlight PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 # Every SDK module that exists; a subcommand uses what it needs.
 foreach(lib gridlight_core gridlight_geometry gridlight_calibration gridlight_sim
             gridlight_structured_light gridlight_features gridlight_tracking gridlight_renderer)

@@ -204,7 +204,8 @@ RenderedFrame VirtualRig::render(const cv::Mat& projector_image, const RigidTran
   (void)cam;
   const cv::Vec3d prj_centre_in_cam = prj_from_cam.target_origin_in_source();
   Bounds pb = normalized_bounds(prj);
-  const double prj_scale = std::max(prj.fx, prj.fy);
+  // Twice the projector's resolution: fewer dense-mesh triangles fall between buffer pixels.
+  const double prj_scale = 2.0 * std::max(prj.fx, prj.fy);
   pb.pad(2.0 / prj_scale);
   // Built even with the projector off: the ground truth says which projector pixel would light
   // each point.
@@ -250,7 +251,10 @@ RenderedFrame VirtualRig::render(const cv::Mat& projector_image, const RigidTran
                             px.y <= prj.image_size.height - 0.5;
         if (inside) {
           const RayHit ph = prj_buffer.intersect(prj_tris, nx, ny);
-          const bool unshadowed = ph.triangle >= 0 && ph.t >= p[2] * (1.0f - 1e-4f) - 1e-3f;
+          // Exact test when the projector ray's hit is found; otherwise (a triangle smaller than
+          // a buffer pixel) compare with the buffer's depths around it, with a looser tolerance.
+          const bool unshadowed = ph.triangle >= 0 ? ph.t >= p[2] * (1.0f - 1e-4f) - 1e-3f
+                                                   : prj_buffer.farthest_depth_near(nx, ny) >= p[2] * (1.0f - 5e-3f);
           const cv::Vec3f n_obj =
               w0 * obj.mesh.normals[tri[0]] + w1 * obj.mesh.normals[tri[1]] + w2 * obj.mesh.normals[tri[2]];
           cv::Vec3f n = cv::normalize(cv::Matx33f(cam_from_world.R * obj.world_from_object.R) * n_obj);

@@ -88,13 +88,15 @@ RayHit VisibilityBuffer::intersect(const DeviceTriangles& tris, float x, float y
   const float fx = static_cast<float>((x - x0_) * scale_), fy = static_cast<float>((y - y0_) * scale_);
   const int cx = static_cast<int>(std::lround(fx)), cy = static_cast<int>(std::lround(fy));
   const cv::Vec3f d(x, y, 1.0f);
-  int tried[9];
+  int tried[25];
   int ntried = 0;
-  // The centre pixel first: it nearly always holds the answer; neighbours only cover edges.
-  for (int ring = 0; ring < 2; ++ring) {
+  // The centre pixel first: it nearly always holds the answer; neighbours cover edges and
+  // triangles too small to own a buffer pixel of their own.
+  for (int ring = 0; ring < 3; ++ring) {
+    if (ring == 2 && best.triangle >= 0) break;
     for (int dy = -ring; dy <= ring; ++dy) {
       for (int dx = -ring; dx <= ring; ++dx) {
-        if (ring == 1 && dx == 0 && dy == 0) continue;
+        if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
         const int px = cx + dx, py = cy + dy;
         if (px < 0 || py < 0 || px >= width_ || py >= height_) continue;
         const int id = ids_[static_cast<size_t>(py) * width_ + px];
@@ -126,11 +128,18 @@ RayHit VisibilityBuffer::intersect(const DeviceTriangles& tris, float x, float y
   return best;
 }
 
-float VisibilityBuffer::depth_at(float x, float y) const {
-  const int px = static_cast<int>(std::lround((x - x0_) * scale_));
-  const int py = static_cast<int>(std::lround((y - y0_) * scale_));
-  if (px < 0 || py < 0 || px >= width_ || py >= height_) return kInf;
-  return depth_[static_cast<size_t>(py) * width_ + px];
+float VisibilityBuffer::farthest_depth_near(float x, float y) const {
+  const int cx = static_cast<int>(std::lround((x - x0_) * scale_));
+  const int cy = static_cast<int>(std::lround((y - y0_) * scale_));
+  float farthest = -kInf;
+  for (int py = cy - 1; py <= cy + 1; ++py) {
+    for (int px = cx - 1; px <= cx + 1; ++px) {
+      if (px < 0 || py < 0 || px >= width_ || py >= height_) continue;
+      const float d = depth_[static_cast<size_t>(py) * width_ + px];
+      if (d < kInf) farthest = std::max(farthest, d);
+    }
+  }
+  return farthest;
 }
 
 }  // namespace gridlight::sim

@@ -32,8 +32,9 @@ class VisibilityBuffer {
   void rasterize(const DeviceTriangles& tris, float near);
   // Nearest hit of the ray (x, y, 1) among the triangles seen around its buffer pixel.
   RayHit intersect(const DeviceTriangles& tris, float x, float y) const;
-  // Depth of the nearest surface at the buffer pixel of (x, y); +inf where none.
-  float depth_at(float x, float y) const;
+  // Largest surface depth among the 3x3 buffer pixels around (x, y); -inf where none. A point is
+  // visible from the device when it is not behind all of them (used when no exact hit is found).
+  float farthest_depth_near(float x, float y) const;
 
  private:
   double x0_, y0_, scale_;
