@@ -1,0 +1,21 @@
+# Runs `gridlight demo` on the embedded virtual rig with a short sequence and checks what it wrote.
+file(REMOVE_RECURSE ${OUT})
+execute_process(COMMAND ${GRIDLIGHT} demo --out ${OUT} --frames 2 --supersampling 1
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "gridlight demo failed (${rc}):\n${out}\n${err}")
+endif()
+foreach(f pattern.png pattern.yml scan_frame.png scan_frame_depth.tiff scan_frame_prj_x.tiff scan_frame_prj_y.tiff
+          scan_frame_surface.png reference_frame.png sequence/frame_0000.png sequence/frame_0001.png sequence/poses.csv)
+  if(NOT EXISTS ${OUT}/${f})
+    message(FATAL_ERROR "gridlight demo did not write ${f}:\n${out}")
+  endif()
+endforeach()
+file(STRINGS ${OUT}/sequence/poses.csv lines)
+list(LENGTH lines n)
+if(NOT n EQUAL 3)
+  message(FATAL_ERROR "poses.csv should hold a header and 2 poses, has ${n} lines")
+endif()
+if(NOT out MATCHES "timing report")
+  message(FATAL_ERROR "no timing report in:\n${out}")
+endif()
