@@ -1,0 +1,49 @@
+#include "image_pass.hpp"
+
+#include "shader_program.hpp"
+#include "shader_sources.hpp"
+
+namespace gridlight::detail {
+
+void ImagePass::create(const GlFunctions& gl) {
+  program_ = build_program(gl, kImageVertexShader, kImageFragmentShader, "image");
+  u_image_ = gl.GetUniformLocation(program_, "u_image");
+  u_map_ = gl.GetUniformLocation(program_, "u_map");
+  u_use_map_ = gl.GetUniformLocation(program_, "u_use_map");
+  u_bottom_up_ = gl.GetUniformLocation(program_, "u_source_bottom_up");
+  u_output_size_ = gl.GetUniformLocation(program_, "u_output_size");
+  u_source_size_ = gl.GetUniformLocation(program_, "u_source_size");
+  u_outside_ = gl.GetUniformLocation(program_, "u_outside");
+  // Core profile draws nothing without a bound vertex array, even one with no attributes.
+  gl.GenVertexArrays(1, &vao_);
+}
+
+void ImagePass::destroy(const GlFunctions& gl) {
+  if (program_) gl.DeleteProgram(program_);
+  if (vao_) gl.DeleteVertexArrays(1, &vao_);
+  program_ = vao_ = 0;
+}
+
+void ImagePass::draw(const GlFunctions& gl, const Source& source, GLuint map, cv::Size output_size,
+                     const cv::Vec4f& outside) {
+  gl.UseProgram(program_);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.BindTexture(GL_TEXTURE_2D, source.texture);
+  gl.Uniform1i(u_image_, 0);
+  gl.ActiveTexture(GL_TEXTURE1);
+  gl.BindTexture(GL_TEXTURE_2D, map);
+  gl.Uniform1i(u_map_, 1);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.Uniform1i(u_use_map_, map != 0 ? 1 : 0);
+  gl.Uniform1i(u_bottom_up_, source.bottom_up ? 1 : 0);
+  gl.Uniform2f(u_output_size_, static_cast<float>(output_size.width), static_cast<float>(output_size.height));
+  gl.Uniform2f(u_source_size_, static_cast<float>(source.size.width), static_cast<float>(source.size.height));
+  gl.Uniform4f(u_outside_, outside[0], outside[1], outside[2], outside[3]);
+  gl.Disable(GL_DEPTH_TEST);
+  gl.DepthMask(GL_FALSE);
+  gl.BindVertexArray(vao_);
+  gl.DrawArrays(GL_TRIANGLES, 0, 3);
+  gl.DepthMask(GL_TRUE);
+}
+
+}  // namespace gridlight::detail

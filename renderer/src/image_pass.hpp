@@ -1,0 +1,32 @@
+#pragma once
+// Full-screen pass that draws an image into the bound framebuffer, either scaled to it or through
+// a per-pixel map (undistorting the background, or warping pinhole content into the distorted
+// frame).
+
+#include <opencv2/core.hpp>
+
+#include "gl_functions.hpp"
+
+namespace gridlight::detail {
+
+class ImagePass {
+ public:
+  void create(const GlFunctions& gl);
+  void destroy(const GlFunctions& gl);
+
+  struct Source {
+    GLuint texture = 0;
+    cv::Size size;
+    bool bottom_up = false;  // GL-rendered images have row 0 at the bottom
+  };
+  // Draws `source` over the whole viewport of `output_size`. `map` (0: none) is a GpuMap texture
+  // of output_size; `outside` (RGBA 0..1) fills pixels whose source lies outside the image.
+  void draw(const GlFunctions& gl, const Source& source, GLuint map, cv::Size output_size, const cv::Vec4f& outside);
+
+ private:
+  GLuint program_ = 0, vao_ = 0;
+  GLint u_image_ = -1, u_map_ = -1, u_use_map_ = -1, u_bottom_up_ = -1, u_output_size_ = -1, u_source_size_ = -1,
+        u_outside_ = -1;
+};
+
+}  // namespace gridlight::detail

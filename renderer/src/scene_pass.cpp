@@ -1,0 +1,167 @@
+#include "scene_pass.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "gridlight/geometry/gl_camera.hpp"
+#include "shader_program.hpp"
+#include "shader_sources.hpp"
+
+namespace gridlight::detail {
+namespace {
+
+std::array<float, 9> normal_matrix(const cv::Matx44d& model_view) {
+  const cv::Matx33d linear(model_view(0, 0), model_view(0, 1), model_view(0, 2), model_view(1, 0), model_view(1, 1),
+                           model_view(1, 2), model_view(2, 0), model_view(2, 1), model_view(2, 2));
+  // Inverse transpose keeps normals perpendicular under non-uniform scale.
+  const cv::Matx33d n = linear.inv().t();
+  std::array<float, 9> out{};
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) out[c * 3 + r] = static_cast<float>(n(r, c));
+  }
+  return out;
+}
+
+int shading_code(Shading s) {
+  switch (s) {
+    case Shading::kUnlit: return 0;
+    case Shading::kLambert: return 1;
+    case Shading::kPhong: return 2;
+  }
+  return 1;
+}
+
+int color_code(ColorSource c) {
+  switch (c) {
+    case ColorSource::kVertex: return 1;
+    case ColorSource::kTexture: return 2;
+    default: return 0;
+  }
+}
+
+}  // namespace
+
+ScenePass::Program ScenePass::locate(const GlFunctions& gl, GLuint id) {
+  Program p;
+  p.id = id;
+  p.model_view = gl.GetUniformLocation(id, "u_model_view");
+  p.projection = gl.GetUniformLocation(id, "u_projection");
+  p.normal_matrix = gl.GetUniformLocation(id, "u_normal_matrix");
+  p.color_source = gl.GetUniformLocation(id, "u_color_source");
+  p.color = gl.GetUniformLocation(id, "u_color");
+  p.texture = gl.GetUniformLocation(id, "u_texture");
+  p.shading = gl.GetUniformLocation(id, "u_shading");
+  p.light_direction = gl.GetUniformLocation(id, "u_light_direction");
+  p.ambient = gl.GetUniformLocation(id, "u_ambient");
+  p.diffuse = gl.GetUniformLocation(id, "u_diffuse");
+  p.specular = gl.GetUniformLocation(id, "u_specular");
+  p.shininess = gl.GetUniformLocation(id, "u_shininess");
+  p.two_sided = gl.GetUniformLocation(id, "u_two_sided");
+  p.depth_range = gl.GetUniformLocation(id, "u_depth_range");
+  return p;
+}
+
+void ScenePass::create(const GlFunctions& gl) {
+  mesh_ = locate(gl, build_program(gl, kMeshVertexShader, kMeshFragmentShader, "mesh"));
+  try {
+    depth_ = locate(gl, build_program(gl, kMeshVertexShader, kDepthFragmentShader, "occluder depth"));
+  } catch (...) {
+    gl.DeleteProgram(mesh_.id);
+    mesh_ = {};
+    throw;
+  }
+}
+
+void ScenePass::destroy(const GlFunctions& gl) {
+  if (mesh_.id) gl.DeleteProgram(mesh_.id);
+  if (depth_.id) gl.DeleteProgram(depth_.id);
+  mesh_ = {};
+  depth_ = {};
+}
+
+void ScenePass::set_transform(const GlFunctions& gl, const Program& p, const SceneCamera& camera,
+                              const cv::Matx44d& world_from_model) {
+  const cv::Matx44d model_view = camera.view * world_from_model;
+  const GlMatrix mv = to_gl_matrix(model_view), proj = to_gl_matrix(camera.projection);
+  gl.UniformMatrix4fv(p.model_view, 1, GL_FALSE, mv.data());
+  gl.UniformMatrix4fv(p.projection, 1, GL_FALSE, proj.data());
+  if (p.normal_matrix >= 0) {
+    const auto n = normal_matrix(model_view);
+    gl.UniformMatrix3fv(p.normal_matrix, 1, GL_FALSE, n.data());
+  }
+}
+
+void ScenePass::draw_occluder_depth(const GlFunctions& gl, const SceneCamera& camera, const Occluder& occluder) {
+  if (!occluder.present()) return;
+  gl.Enable(GL_DEPTH_TEST);
+  gl.DepthFunc(GL_LESS);
+  gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  gl.UseProgram(depth_.id);
+  set_transform(gl, depth_, camera, occluder.world_from_scan);
+  occluder.mesh.draw(gl);
+  gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+}
+
+void ScenePass::draw_objects(const GlFunctions& gl, const SceneCamera& camera,
+                             const std::map<ObjectId, SceneObject>& objects, const Lighting& lighting) {
+  gl.Enable(GL_DEPTH_TEST);
+  gl.DepthFunc(GL_LESS);
+  gl.UseProgram(mesh_.id);
+  // The light is given in OpenCV camera axes; eye space is OpenGL's (y up, z backward).
+  cv::Vec3d l = lighting.direction_in_camera;
+  const double norm = cv::norm(l);
+  l = norm > 0 ? l / norm : cv::Vec3d(0, 0, 1);
+  gl.Uniform3f(mesh_.light_direction, static_cast<float>(l[0]), static_cast<float>(-l[1]), static_cast<float>(-l[2]));
+  gl.Uniform1f(mesh_.ambient, static_cast<float>(lighting.ambient));
+  gl.Uniform1f(mesh_.diffuse, static_cast<float>(lighting.diffuse));
+  gl.Uniform1i(mesh_.texture, 0);
+  gl.ActiveTexture(GL_TEXTURE0);
+  for (const auto& [id, object] : objects) {
+    if (!object.visible) continue;
+    const Material& m = object.material;
+    set_transform(gl, mesh_, camera, object.world_from_model);
+    gl.Uniform1i(mesh_.shading, shading_code(m.shading));
+    gl.Uniform1i(mesh_.color_source, color_code(object.color_source));
+    gl.Uniform3f(mesh_.color, static_cast<float>(m.color[2] / 255.0), static_cast<float>(m.color[1] / 255.0),
+                 static_cast<float>(m.color[0] / 255.0));
+    gl.Uniform1f(mesh_.specular, static_cast<float>(m.specular));
+    gl.Uniform1f(mesh_.shininess, static_cast<float>(m.shininess));
+    gl.Uniform1i(mesh_.two_sided, m.two_sided ? 1 : 0);
+    gl.BindTexture(GL_TEXTURE_2D, object.texture.texture);
+    object.mesh.draw(gl);
+  }
+}
+
+void ScenePass::draw_occluder_view(const GlFunctions& gl, const SceneCamera& camera, const Occluder& occluder,
+                                   OccluderView view) {
+  if (!occluder.present() || view == OccluderView::kHidden) return;
+  gl.Enable(GL_DEPTH_TEST);
+  // Same vertices, same transform: LEQUAL lets the surface pass against its own depth.
+  gl.DepthFunc(GL_LEQUAL);
+  gl.UseProgram(mesh_.id);
+  set_transform(gl, mesh_, camera, occluder.world_from_scan);
+  gl.Uniform1i(mesh_.two_sided, 1);
+  if (view == OccluderView::kWireframe) {
+    gl.Uniform1i(mesh_.shading, 0);
+    gl.Uniform1i(mesh_.color_source, 0);
+    gl.Uniform3f(mesh_.color, 0.1f, 1.0f, 0.3f);
+    // Lines are rasterised with other depths than the filled triangles they came from; pull them
+    // forward so the scan's own depth does not hide half of its edges.
+    gl.Enable(GL_POLYGON_OFFSET_LINE);
+    gl.PolygonOffset(-1.0f, -1.0f);
+    gl.PolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    occluder.mesh.draw(gl);
+    gl.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    gl.Disable(GL_POLYGON_OFFSET_LINE);
+  } else {
+    const double distance = cv::norm(occluder.centre_in_world - camera.camera_centre_in_world);
+    gl.Uniform1i(mesh_.shading, 3);
+    gl.Uniform2f(mesh_.depth_range, static_cast<float>(std::max(0.0, distance - occluder.radius)),
+                 static_cast<float>(distance + occluder.radius));
+    occluder.mesh.draw(gl);
+  }
+  gl.DepthFunc(GL_LESS);
+}
+
+}  // namespace gridlight::detail

@@ -1,0 +1,62 @@
+#pragma once
+// Draws the 3D part of a frame into the bound framebuffer (depth test on): the occluder into depth
+// only, then the content objects, then the occluder's debug view if one is asked for.
+
+#include <opencv2/core.hpp>
+
+#include <map>
+
+#include "gl_functions.hpp"
+#include "gpu_resources.hpp"
+#include "gridlight/renderer/renderer.hpp"
+
+namespace gridlight::detail {
+
+struct SceneObject {
+  GpuMesh mesh;
+  GpuImage texture;  // only for ColorSource::kTexture
+  Material material;
+  ColorSource color_source = ColorSource::kUniform;  // resolved: never kAuto
+  cv::Matx44d world_from_model = cv::Matx44d::eye();
+  bool visible = true;
+};
+
+struct Occluder {
+  GpuMesh mesh;
+  cv::Matx44d world_from_scan = cv::Matx44d::eye();
+  cv::Vec3d centre_in_world;  // bounding sphere, for the depth-colour range
+  double radius = 0.0;
+  bool present() const { return mesh.vao != 0; }
+};
+
+struct SceneCamera {
+  cv::Matx44d view;        // gl_view_matrix(cam_from_world)
+  cv::Matx44d projection;  // gl_projection_matrix(...)
+  cv::Vec3d camera_centre_in_world;
+};
+
+class ScenePass {
+ public:
+  void create(const GlFunctions& gl);
+  void destroy(const GlFunctions& gl);
+  void draw_occluder_depth(const GlFunctions& gl, const SceneCamera& camera, const Occluder& occluder);
+  void draw_objects(const GlFunctions& gl, const SceneCamera& camera, const std::map<ObjectId, SceneObject>& objects,
+                    const Lighting& lighting);
+  void draw_occluder_view(const GlFunctions& gl, const SceneCamera& camera, const Occluder& occluder,
+                          OccluderView view);
+
+ private:
+  struct Program {
+    GLuint id = 0;
+    GLint model_view = -1, projection = -1, normal_matrix = -1, color_source = -1, color = -1, texture = -1,
+          shading = -1, light_direction = -1, ambient = -1, diffuse = -1, specular = -1, shininess = -1,
+          two_sided = -1, depth_range = -1;
+  };
+  static Program locate(const GlFunctions& gl, GLuint id);
+  void set_transform(const GlFunctions& gl, const Program& p, const SceneCamera& camera,
+                     const cv::Matx44d& world_from_model);
+
+  Program mesh_, depth_;
+};
+
+}  // namespace gridlight::detail

@@ -1,0 +1,3 @@
+add_executable(renderer_smoke_probe smoke_probe.cpp)
+target_link_libraries(renderer_smoke_probe PRIVATE gridlight_renderer opencv_imgcodecs)
+target_compile_definitions(renderer_smoke_probe PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
