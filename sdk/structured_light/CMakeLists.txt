@@ -1,0 +1,28 @@
+# One-shot structured light: the colour-grid pattern, the grid decoder and the 3D reconstruction.
+gridlight_add_library(gridlight_structured_light
+  SOURCES
+    src/pattern.cpp
+    src/scan_result.cpp
+    src/stripe_detection.cpp
+    src/stripe_colours.cpp
+    src/grid_topology.cpp
+    src/stripe_indexing.cpp
+    src/grid_decoder.cpp
+  PUBLIC_LINKS gridlight_core gridlight_geometry gridlight_mesh opencv_core
+  PRIVATE_LINKS opencv_imgproc)
+
+# Evaluation against the real captures (shared/data/procam/rig-a): prints the per-view tables.
+add_executable(gridlight_sl_evaluate tools/sl_evaluate.cpp)
+target_link_libraries(gridlight_sl_evaluate PRIVATE gridlight_structured_light gridlight_calibration opencv_imgcodecs opencv_imgproc)
+target_compile_definitions(gridlight_sl_evaluate PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
+gridlight_set_warnings(gridlight_sl_evaluate)
+
+gridlight_add_test(structured_light_pattern_test
+  SOURCES tests/pattern_test.cpp
+  LINKS gridlight_structured_light)
+
+# Developer view of the intermediate stages (uses the private headers on purpose).
+add_executable(gridlight_sl_inspect tools/sl_inspect.cpp)
+target_link_libraries(gridlight_sl_inspect PRIVATE gridlight_structured_light opencv_imgcodecs opencv_imgproc)
+target_include_directories(gridlight_sl_inspect PRIVATE src)
+gridlight_set_warnings(gridlight_sl_inspect)

@@ -1,0 +1,88 @@
+#pragma once
+// GridDecoder: one BGR camera frame of the colour grid -> labelled grid nodes.
+//
+// Pipeline (each stage is timed in ScanResult::timings):
+//  1. ridges     Brightness = max(B,G,R); Gaussian second derivatives d2/dx2 and d2/dy2 at the
+//                stripe scale. A vertical stripe is a ridge across x, a horizontal one across y,
+//                so the two families separate by filter direction, not by colour. Replaces the
+//                thesis' adaptive threshold + thinning: thinning is slow (iterative), merges both
+//                directions into one skeleton that must be untangled again, and leaves spurs at
+//                every crossing; the ridge filter gives sub-pixel stripe centres directly, one
+//                pass per direction, and keeps its contrast on stripes crossing dark print.
+//  2. stripes    Non-maximum suppression across the stripe, then greedy linking of centre
+//                samples along it into stripe curves, bridging the short gaps where the other
+//                family crosses.
+//  3. crossings  Every crossing of a vertical and a horizontal curve is a node candidate; its
+//                sub-pixel position is the intersection of two local line fits (one per stripe),
+//                which uses ~20 centre samples instead of the few pixels of a skeleton junction.
+//  4. colours    Each curve's colour is voted from all its samples (background taken from beside
+//                the stripe and subtracted), after a per-frame calibration: the hues of the
+//                curves of each family are clustered into 4 (k-means on the hue circle, seeded by
+//                the nominal hues), so projector, camera and surface colour casts are absorbed by
+//                the frame itself instead of fixed thresholds.
+//  5. code       Neighbouring curves (from the order of crossings along the other family) must
+//                carry consecutive stripe indices. A weighted union-find fixes relative indices
+//                over whole connected sets of stripes; the absolute offset of each set is the one
+//                where the De Bruijn sequence best agrees with the curves' colours. This is the
+//                thesis' window decoding, Hamming amendment and neighbour consistency done once
+//                per set of stripes instead of per node: a single wrong colour no longer
+//                mislabels a node, it is outvoted (and counted as amended).
+//  6. epipolar   With a rig, nodes farther than max_epipolar_px from their epipolar line are
+//                rejected; a stripe set whose nodes are mostly off their lines is re-decoded at
+//                the offset the epipolar geometry prefers (disambiguation).
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+
+#include "gridlight/geometry/rig.hpp"
+#include "gridlight/structured_light/pattern.hpp"
+#include "gridlight/structured_light/scan_result.hpp"
+
+namespace gridlight {
+
+struct GridDecoderOptions {
+  double ridge_sigma_px = 1.0;        // Gaussian scale of the ridge filter (stripes ~2-4 px wide)
+  double min_ridge_strength = 1.5;    // 8-bit levels (scale-normalised second derivative)
+  double relative_ridge_strength = 0.12;  // ... and this fraction of the strongest ridge nearby
+  int local_window_px = 31;           // neighbourhood of "nearby" above
+  double ridge_anisotropy = 1.0;      // across-stripe curvature must exceed this times along-stripe
+  int max_gap_px = 6;                 // gaps bridged along a stripe (crossings, noise)
+  double link_tolerance_px = 1.0;     // sideways jump allowed between linked centre samples
+  int min_stripe_samples = 6;         // shorter curves are noise
+  double fit_radius_px = 6.0;         // half-length of the stripe pieces fitted at a crossing
+  double max_spacing_ratio = 1.5;     // a gap this much wider than the curve's typical one skips a stripe
+  int min_code_matches = 4;           // stripes agreeing with the code before a set is trusted
+  double min_code_agreement = 0.7;    // fraction of a set's coloured stripes that must agree
+  double max_epipolar_px = 2.0;       // rig only: reject nodes farther from their epipolar line
+  long long max_frame_pixels = 4096LL * 4096LL;
+  int min_frame_side = 16;
+
+  // Throws InvalidArgument naming the field.
+  void check() const;
+};
+
+class GridDecoder {
+ public:
+  explicit GridDecoder(PatternDescriptor pattern, GridDecoderOptions options = {});
+
+  // Enables the epipolar constraint (rejection and disambiguation). Checks the rig.
+  void set_rig(const RigCalibration& rig);
+  const std::optional<RigCalibration>& rig() const { return rig_; }
+  const PatternDescriptor& pattern() const { return pattern_; }
+  const GridDecoderOptions& options() const { return options_; }
+
+  // Decodes a CV_8UC3 BGR frame (CV_8UC4 BGRA accepted). `mask` (optional, CV_8UC1, frame size):
+  // only non-zero pixels are searched. Throws InvalidArgument for an unusable type or size
+  // (including larger than max_frame_pixels); a frame without a decodable grid gives an empty
+  // result whose `reason` says why. Fills nodes, counts and timings (no 3D: see Scanner).
+  ScanResult decode(const cv::Mat& frame, const cv::Mat& mask = {}) const;
+
+ private:
+  PatternDescriptor pattern_;
+  GridDecoderOptions options_;
+  std::optional<RigCalibration> rig_;
+  cv::Matx33d fundamental_ = cv::Matx33d::zeros();
+};
+
+}  // namespace gridlight

@@ -1,0 +1,189 @@
+#include "gridlight/structured_light/grid_decoder.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "gridlight/core/error.hpp"
+#include "grid_topology.hpp"
+#include "stripe_colours.hpp"
+#include "stripe_detection.hpp"
+#include "stripe_indexing.hpp"
+
+namespace gridlight {
+
+void GridDecoderOptions::check() const {
+  auto require = [](bool ok, const char* what) {
+    if (!ok) throw InvalidArgument(std::string("GridDecoderOptions: ") + what);
+  };
+  require(ridge_sigma_px >= 0.5 && ridge_sigma_px <= 5.0, "ridge_sigma_px must be in [0.5, 5]");
+  require(min_ridge_strength >= 0.0, "min_ridge_strength must be >= 0");
+  require(relative_ridge_strength >= 0.0 && relative_ridge_strength < 1.0, "relative_ridge_strength must be in [0, 1)");
+  require(local_window_px >= 3, "local_window_px must be >= 3");
+  require(ridge_anisotropy >= 0.0, "ridge_anisotropy must be >= 0");
+  require(max_gap_px >= 0 && max_gap_px <= 50, "max_gap_px must be in [0, 50]");
+  require(link_tolerance_px > 0.0, "link_tolerance_px must be > 0");
+  require(min_stripe_samples >= 2, "min_stripe_samples must be >= 2");
+  require(fit_radius_px >= 2.0, "fit_radius_px must be >= 2");
+  require(max_spacing_ratio > 1.0, "max_spacing_ratio must be > 1");
+  require(min_code_matches >= 3, "min_code_matches must be >= 3 (a De Bruijn window)");
+  require(min_code_agreement > 0.0 && min_code_agreement <= 1.0, "min_code_agreement must be in (0, 1]");
+  require(max_epipolar_px > 0.0, "max_epipolar_px must be > 0");
+  require(max_frame_pixels > 0, "max_frame_pixels must be > 0");
+  require(min_frame_side >= 3, "min_frame_side must be >= 3");
+}
+
+GridDecoder::GridDecoder(PatternDescriptor pattern, GridDecoderOptions options)
+    : pattern_(std::move(pattern)), options_(options) {
+  pattern_.check();
+  options_.check();
+}
+
+void GridDecoder::set_rig(const RigCalibration& rig) {
+  rig.check();
+  rig_ = rig;
+  fundamental_ = rig.fundamental();
+}
+
+namespace {
+
+cv::Mat to_bgr8(const cv::Mat& frame, const GridDecoderOptions& options) {
+  if (frame.empty()) throw InvalidArgument("GridDecoder: empty frame");
+  const long long pixels = static_cast<long long>(frame.cols) * frame.rows;
+  if (pixels > options.max_frame_pixels)
+    throw InvalidArgument("GridDecoder: frame " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+                          " exceeds max_frame_pixels (" + std::to_string(options.max_frame_pixels) + ")");
+  if (frame.depth() != CV_8U || (frame.channels() != 3 && frame.channels() != 4))
+    throw InvalidArgument("GridDecoder: frame must be 8-bit BGR (CV_8UC3) or BGRA (CV_8UC4); the colour code needs colour");
+  if (frame.channels() == 4) {
+    cv::Mat bgr;
+    cv::cvtColor(frame, bgr, cv::COLOR_BGRA2BGR);
+    return bgr;
+  }
+  return frame;
+}
+
+}  // namespace
+
+ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) const {
+  StageTimer timer;
+  ScanResult result;
+  const cv::Mat frame = to_bgr8(frame_in, options_);
+  if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != frame.size()))
+    throw InvalidArgument("GridDecoder: mask must be CV_8UC1 of the frame's size");
+  if (frame.cols < options_.min_frame_side || frame.rows < options_.min_frame_side) {
+    result.reason = "frame too small (" + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + ")";
+    return result;
+  }
+
+  detail::RidgeImages vertical_ridges, horizontal_ridges;
+  detail::compute_ridges(frame, mask, options_.ridge_sigma_px, vertical_ridges, horizontal_ridges);
+  timer.lap(result.timings, "ridges");
+
+  detail::StripeDetectionParams sp;
+  sp.min_strength = options_.min_ridge_strength;
+  sp.relative_strength = options_.relative_ridge_strength;
+  sp.local_window = options_.local_window_px;
+  sp.anisotropy = options_.ridge_anisotropy;
+  sp.max_gap = options_.max_gap_px;
+  sp.link_tolerance = options_.link_tolerance_px;
+  sp.min_samples = options_.min_stripe_samples;
+  int vertical_samples = 0, horizontal_samples = 0;
+  std::vector<detail::StripeCurve> vcurves = detail::detect_stripes(vertical_ridges, sp, &vertical_samples);
+  std::vector<detail::StripeCurve> hcurves = detail::detect_stripes(horizontal_ridges, sp, &horizontal_samples);
+  result.counts.ridge_samples = vertical_samples + horizontal_samples;
+  result.counts.stripes = static_cast<int>(vcurves.size() + hcurves.size());
+  timer.lap(result.timings, "stripes");
+  if (vcurves.empty() || hcurves.empty()) {
+    result.reason = "no stripes found in both directions";
+    return result;
+  }
+
+  const detail::GridTopology topo =
+      detail::build_topology(vcurves, hcurves, frame.size(), options_.fit_radius_px, options_.max_spacing_ratio);
+  result.counts.candidates = static_cast<int>(topo.crossings.size());
+  timer.lap(result.timings, "crossings");
+  if (topo.crossings.empty()) {
+    result.reason = "no stripe crossings found";
+    return result;
+  }
+
+  detail::classify_curve_colours(vcurves, pattern_, true);
+  detail::classify_curve_colours(hcurves, pattern_, false);
+  timer.lap(result.timings, "colours");
+
+  std::vector<int> expected_cols(pattern_.visible_cols), expected_rows(pattern_.visible_rows);
+  for (int i = 0; i < pattern_.visible_cols; ++i) expected_cols[i] = pattern_.vertical_label(i);
+  for (int j = 0; j < pattern_.visible_rows; ++j) expected_rows[j] = pattern_.horizontal_label(j);
+  detail::IndexingParams ip;
+  ip.min_matches = options_.min_code_matches;
+  ip.min_agreement = options_.min_code_agreement;
+  const std::vector<detail::CurveIndex> col_of = detail::index_curves(vcurves, topo.vertical_links, expected_cols, ip);
+  const std::vector<detail::CurveIndex> row_of = detail::index_curves(hcurves, topo.horizontal_links, expected_rows, ip);
+
+  // Nodes; a (col, row) claimed by two crossings is ambiguous and dropped.
+  std::map<std::pair<int, int>, int> claims;
+  std::vector<GridNode> nodes;
+  int undecoded = 0;
+  for (const detail::Crossing& cr : topo.crossings) {
+    const detail::CurveIndex& ci = col_of[cr.v];
+    const detail::CurveIndex& ri = row_of[cr.h];
+    if (ci.index < 0 || ri.index < 0) {
+      ++undecoded;
+      continue;
+    }
+    GridNode node;
+    node.cam_px = cr.pos;
+    node.col = ci.index;
+    node.row = ri.index;
+    node.prj_px = pattern_.projector_pixel(node.col, node.row);
+    node.confidence = std::min(ci.confidence, ri.confidence);
+    node.amended = ci.amended || ri.amended;
+    ++claims[{node.row, node.col}];
+    nodes.push_back(node);
+  }
+  int duplicates = 0;
+  std::vector<GridNode> unique;
+  for (const GridNode& node : nodes) {
+    if (claims[{node.row, node.col}] > 1) {
+      ++duplicates;
+      continue;
+    }
+    unique.push_back(node);
+  }
+  timer.lap(result.timings, "code");
+
+  int rejected_epipolar = 0;
+  if (rig_) {
+    std::vector<cv::Point2d> cam, prj;
+    for (const GridNode& n : unique) cam.push_back(n.cam_px), prj.push_back(n.prj_px);
+    const std::vector<cv::Point2d> cam_u = undistort_pixels(rig_->camera, cam);
+    const std::vector<cv::Point2d> prj_u = undistort_pixels(rig_->projector, prj);
+    std::vector<GridNode> kept;
+    for (size_t k = 0; k < unique.size(); ++k) {
+      unique[k].epipolar_px = epipolar_distance(fundamental_, cam_u[k], prj_u[k]);
+      if (unique[k].epipolar_px > options_.max_epipolar_px) {
+        ++rejected_epipolar;
+        continue;
+      }
+      kept.push_back(unique[k]);
+    }
+    unique.swap(kept);
+    timer.lap(result.timings, "epipolar");
+  }
+
+  std::sort(unique.begin(), unique.end(),
+            [](const GridNode& a, const GridNode& b) { return a.row != b.row ? a.row < b.row : a.col < b.col; });
+  result.nodes = std::move(unique);
+  result.counts.decoded = static_cast<int>(result.nodes.size());
+  result.counts.amended = static_cast<int>(std::count_if(result.nodes.begin(), result.nodes.end(),
+                                                         [](const GridNode& n) { return n.amended; }));
+  result.counts.rejected_epipolar = rejected_epipolar;
+  result.counts.rejected = undecoded + duplicates + rejected_epipolar;
+  if (result.nodes.empty()) result.reason = "no grid node could be decoded (pattern absent, unreadable or not this pattern)";
+  return result;
+}
+
+}  // namespace gridlight

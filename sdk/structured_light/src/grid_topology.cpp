@@ -1,0 +1,146 @@
+#include "grid_topology.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace gridlight::detail {
+namespace {
+
+constexpr float kEndExtension = 3.0f;  // curves are followed this far past their last sample
+
+// Least-squares line across = a + b * (along - along0) through the samples within `radius`.
+bool fit_local_line(const StripeCurve& curve, double along0, double radius, double& a, double& b) {
+  double sw = 0, st = 0, stt = 0, sx = 0, stx = 0;
+  int n = 0, before = 0, after = 0;
+  auto lo = std::lower_bound(curve.samples.begin(), curve.samples.end(), static_cast<float>(along0 - radius),
+                             [](const StripeSample& s, float v) { return s.along < v; });
+  for (auto it = lo; it != curve.samples.end() && it->along <= along0 + radius; ++it) {
+    const double t = it->along - along0;
+    const double w = it->strength;
+    sw += w, st += w * t, stt += w * t * t, sx += w * it->across, stx += w * t * it->across;
+    ++n;
+    if (t < 0) ++before;
+    else if (t > 0) ++after;
+  }
+  if (n < 3 || before == 0 || after == 0) {
+    if (n < 4) return false;
+  }
+  const double det = sw * stt - st * st;
+  if (std::abs(det) < 1e-9) return false;
+  b = (sw * stx - st * sx) / det;
+  a = (sx - b * st) / sw;
+  return std::abs(b) < 1.5;
+}
+
+// Sub-pixel crossing: intersection of x = a + b (y - y0) and y = c + d (x - x0).
+cv::Point2d refine(const StripeCurve& v, const StripeCurve& h, cv::Point2d p, double radius) {
+  for (int iter = 0; iter < 2; ++iter) {
+    double a, b, c, d;
+    if (!fit_local_line(v, p.y, radius, a, b) || !fit_local_line(h, p.x, radius, c, d)) return p;
+    const double denom = 1.0 - b * d;
+    if (std::abs(denom) < 1e-6) return p;
+    const double ap = a - p.x, cp = c - p.y;
+    const double dx = (ap + b * cp) / denom;
+    const double dy = cp + d * dx;
+    if (std::abs(dx) > radius || std::abs(dy) > radius) return p;
+    p = {p.x + dx, p.y + dy};
+  }
+  return p;
+}
+
+// Links consecutive crossings along one curve; a gap much wider than its neighbours' skips a
+// stripe that was not detected, so it is not a link.
+void link_along(std::vector<std::pair<double, int>>& ordered, const std::vector<Crossing>& crossings, bool link_vertical,
+                double max_ratio, std::map<std::pair<int, int>, int>& votes) {
+  std::sort(ordered.begin(), ordered.end());
+  const size_t n = ordered.size();
+  if (n < 2) return;
+  std::vector<double> gaps(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k)
+    gaps[k] = cv::norm(crossings[ordered[k + 1].second].pos - crossings[ordered[k].second].pos);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    std::vector<double> near;
+    for (int dk = -2; dk <= 2; ++dk) {
+      const long idx = static_cast<long>(k) + dk;
+      if (dk != 0 && idx >= 0 && idx < static_cast<long>(gaps.size())) near.push_back(gaps[idx]);
+    }
+    if (!near.empty()) {
+      std::sort(near.begin(), near.end());
+      const double ref = near[near.size() / 2];
+      if (gaps[k] > max_ratio * ref || gaps[k] * max_ratio < ref) continue;
+    }
+    const Crossing& p = crossings[ordered[k].second];
+    const Crossing& q = crossings[ordered[k + 1].second];
+    const int a = link_vertical ? p.v : p.h;
+    const int b = link_vertical ? q.v : q.h;
+    if (a == b) continue;
+    ++votes[{a, b}];
+  }
+}
+
+}  // namespace
+
+GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std::vector<StripeCurve>& horizontal,
+                            cv::Size frame_size, double fit_radius, double max_spacing_ratio) {
+  GridTopology topo;
+  const int width = frame_size.width, height = frame_size.height;
+  cv::Mat vmap(frame_size, CV_32S, cv::Scalar(-1));
+  for (size_t id = 0; id < vertical.size(); ++id) {
+    const StripeCurve& c = vertical[id];
+    const int y0 = std::max(0, static_cast<int>(std::floor(c.samples.front().along - kEndExtension)));
+    const int y1 = std::min(height - 1, static_cast<int>(std::ceil(c.samples.back().along + kEndExtension)));
+    for (int y = y0; y <= y1; ++y) {
+      float x;
+      if (!c.across_at(static_cast<float>(y), kEndExtension, x)) continue;
+      const int xi = static_cast<int>(std::lround(x));
+      if (xi >= 0 && xi < width) vmap.at<int>(y, xi) = static_cast<int>(id);
+    }
+  }
+
+  for (size_t hid = 0; hid < horizontal.size(); ++hid) {
+    const StripeCurve& c = horizontal[hid];
+    const int x0 = std::max(0, static_cast<int>(std::floor(c.samples.front().along - kEndExtension)));
+    const int x1 = std::min(width - 1, static_cast<int>(std::ceil(c.samples.back().along + kEndExtension)));
+    int last_v = -1;
+    std::vector<int> seen;
+    for (int x = x0; x <= x1; ++x) {
+      float y;
+      if (!c.across_at(static_cast<float>(x), kEndExtension, y)) continue;
+      const int yi = static_cast<int>(std::lround(y));
+      for (int dy : {0, -1, 1}) {
+        const int yy = yi + dy;
+        if (yy < 0 || yy >= height) continue;
+        const int vid = vmap.at<int>(yy, x);
+        if (vid < 0 || vid == last_v) continue;
+        if (std::find(seen.begin(), seen.end(), vid) != seen.end()) continue;
+        seen.push_back(vid);
+        last_v = vid;
+        Crossing cr;
+        cr.v = vid;
+        cr.h = static_cast<int>(hid);
+        cr.pos = refine(vertical[vid], c, cv::Point2d(x, y), fit_radius);
+        // The horizontal curve's fit lives in transposed coordinates: refine() fits it as
+        // y = c + d (x - x0) with along = x, which is exactly the transposed convention.
+        topo.crossings.push_back(cr);
+        break;
+      }
+    }
+  }
+
+  // Neighbour links: along each horizontal curve the vertical curves come in order, and vice versa.
+  std::vector<std::vector<std::pair<double, int>>> by_h(horizontal.size()), by_v(vertical.size());
+  for (size_t k = 0; k < topo.crossings.size(); ++k) {
+    const Crossing& cr = topo.crossings[k];
+    by_h[cr.h].push_back({cr.pos.x, static_cast<int>(k)});
+    by_v[cr.v].push_back({cr.pos.y, static_cast<int>(k)});
+  }
+  std::map<std::pair<int, int>, int> vvotes, hvotes;
+  for (auto& list : by_h) link_along(list, topo.crossings, true, max_spacing_ratio, vvotes);
+  for (auto& list : by_v) link_along(list, topo.crossings, false, max_spacing_ratio, hvotes);
+  for (const auto& [ab, w] : vvotes) topo.vertical_links.push_back({ab.first, ab.second, w});
+  for (const auto& [ab, w] : hvotes) topo.horizontal_links.push_back({ab.first, ab.second, w});
+  return topo;
+}
+
+}  // namespace gridlight::detail

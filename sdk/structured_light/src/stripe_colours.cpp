@@ -1,0 +1,124 @@
+#include "stripe_colours.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace gridlight::detail {
+namespace {
+
+// Signed smallest difference a - b on the hue circle, in (-180, 180].
+float hue_diff(float a, float b) {
+  float d = std::fmod(a - b, 360.0f);
+  if (d > 180.0f) d -= 360.0f;
+  if (d <= -180.0f) d += 360.0f;
+  return d;
+}
+
+constexpr float kMinChroma = 6.0f;        // 8-bit levels: below this a sample carries no hue
+constexpr float kMaxCentreDrift = 40.0f;  // degrees a calibrated centre may move from nominal
+
+}  // namespace
+
+float hue_degrees(const cv::Vec3f& bgr, float* chroma) {
+  const float b = bgr[0], g = bgr[1], r = bgr[2];
+  const float mx = std::max({r, g, b}), mn = std::min({r, g, b});
+  const float c = mx - mn;
+  if (chroma) *chroma = c;
+  if (c <= 0.0f) return 0.0f;
+  float h;
+  if (mx == r) h = 60.0f * std::fmod((g - b) / c + 6.0f, 6.0f);
+  else if (mx == g) h = 60.0f * ((b - r) / c + 2.0f);
+  else h = 60.0f * ((r - g) / c + 4.0f);
+  return std::fmod(h + 360.0f, 360.0f);
+}
+
+std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, const PatternDescriptor& pattern,
+                                          bool vertical_family) {
+  std::array<int, 4> labels;
+  std::vector<float> centres(4);
+  for (int k = 0; k < 4; ++k) {
+    labels[k] = vertical_family ? 2 * (k + 1) : 2 * (k + 1) - 1;
+    const cv::Vec3f rgb = pattern.colours[labels[k] - 1];
+    centres[k] = hue_degrees(cv::Vec3f(rgb[2], rgb[1], rgb[0]));
+  }
+  const std::vector<float> nominal = centres;
+
+  // Mean colour per curve (clean samples, i.e. away from crossings).
+  std::vector<float> curve_hue(curves.size(), -1.0f);
+  std::vector<float> curve_weight(curves.size(), 0.0f);
+  for (size_t c = 0; c < curves.size(); ++c) {
+    cv::Vec3f sum(0, 0, 0);
+    int n = 0;
+    for (const StripeSample& s : curves[c].samples) {
+      if (!s.clean) continue;
+      sum += s.colour;
+      ++n;
+    }
+    if (n == 0) {
+      for (const StripeSample& s : curves[c].samples) sum += s.colour;
+      n = static_cast<int>(curves[c].samples.size());
+    }
+    curves[c].mean_colour = sum / static_cast<float>(std::max(1, n));
+    float chroma = 0;
+    const float h = hue_degrees(curves[c].mean_colour, &chroma);
+    if (chroma >= kMinChroma) {
+      curve_hue[c] = h;
+      curve_weight[c] = static_cast<float>(n);
+    }
+  }
+
+  // k-means on the circle, seeded at the nominal hues; a centre that drifts far is reset, so a
+  // frame without one of the colours cannot steal another class's centre.
+  for (int iter = 0; iter < 8; ++iter) {
+    std::array<double, 4> sum_d{}, sum_w{};
+    for (size_t c = 0; c < curves.size(); ++c) {
+      if (curve_hue[c] < 0) continue;
+      int best = 0;
+      float best_d = 1e9f;
+      for (int k = 0; k < 4; ++k) {
+        const float d = std::abs(hue_diff(curve_hue[c], centres[k]));
+        if (d < best_d) best_d = d, best = k;
+      }
+      sum_d[best] += curve_weight[c] * hue_diff(curve_hue[c], centres[best]);
+      sum_w[best] += curve_weight[c];
+    }
+    for (int k = 0; k < 4; ++k) {
+      if (sum_w[k] <= 0) continue;
+      float moved = centres[k] + static_cast<float>(sum_d[k] / sum_w[k]);
+      if (std::abs(hue_diff(moved, nominal[k])) > kMaxCentreDrift) moved = nominal[k];
+      centres[k] = std::fmod(moved + 360.0f, 360.0f);
+    }
+  }
+
+  // Per-sample votes against the calibrated centres.
+  for (StripeCurve& curve : curves) {
+    std::array<int, 4> votes{};
+    int total = 0;
+    for (int pass = 0; pass < 2 && total == 0; ++pass) {
+      for (const StripeSample& s : curve.samples) {
+        if (pass == 0 && !s.clean) continue;
+        float chroma = 0;
+        const float h = hue_degrees(s.colour, &chroma);
+        if (chroma < kMinChroma) continue;
+        int best = 0;
+        float best_d = 1e9f;
+        for (int k = 0; k < 4; ++k) {
+          const float d = std::abs(hue_diff(h, centres[k]));
+          if (d < best_d) best_d = d, best = k;
+        }
+        ++votes[best];
+        ++total;
+      }
+    }
+    curve.label = -1;
+    curve.label_votes = 0.0f;
+    if (total == 0) continue;
+    const int best = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+    curve.label = labels[best];
+    curve.label_votes = static_cast<float>(votes[best]) / total;
+  }
+  return centres;
+}
+
+}  // namespace gridlight::detail

@@ -1,0 +1,230 @@
+#include "stripe_detection.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace gridlight::detail {
+namespace {
+
+void gaussian_kernels(double sigma, cv::Mat& g, cv::Mat& g2) {
+  const int radius = std::max(1, static_cast<int>(std::ceil(3.0 * sigma)));
+  g.create(2 * radius + 1, 1, CV_32F);
+  g2.create(2 * radius + 1, 1, CV_32F);
+  double sum = 0.0;
+  for (int k = -radius; k <= radius; ++k) {
+    const double v = std::exp(-0.5 * k * k / (sigma * sigma));
+    g.at<float>(k + radius) = static_cast<float>(v);
+    sum += v;
+  }
+  g /= sum;
+  // Scale-normalised second derivative (sigma^2 * d2G/dt2): its response to a stripe does not
+  // depend on sigma. Mean removed so flat regions give exactly zero.
+  double mean = 0.0;
+  for (int k = -radius; k <= radius; ++k) {
+    const double t = k / sigma;
+    const double v = (t * t - 1.0) * g.at<float>(k + radius);
+    g2.at<float>(k + radius) = static_cast<float>(v);
+    mean += v;
+  }
+  mean /= g2.rows;
+  g2 -= mean;
+}
+
+// A curve under construction during linking.
+struct OpenCurve {
+  StripeCurve curve;
+  float last_across = 0;
+  int last_along = 0;
+  float slope = 0;  // d across / d along
+};
+
+// Approximate local maximum: the max over the 3x3 blocks of `block` px around each pixel's block.
+// Only used as a relative threshold, so block granularity is enough, and it costs one pass instead
+// of a large dilation.
+cv::Mat local_maximum(const cv::Mat& image, int block) {
+  const int bw = (image.cols + block - 1) / block, bh = (image.rows + block - 1) / block;
+  cv::Mat blocks(bh, bw, CV_32F, cv::Scalar(0));
+  for (int y = 0; y < image.rows; ++y) {
+    const float* p = image.ptr<float>(y);
+    float* b = blocks.ptr<float>(y / block);
+    for (int x = 0; x < image.cols; ++x) b[x / block] = std::max(b[x / block], p[x]);
+  }
+  cv::Mat grown;
+  cv::dilate(blocks, grown, cv::Mat());
+  cv::Mat full(image.size(), CV_32F);
+  for (int y = 0; y < image.rows; ++y) {
+    const float* b = grown.ptr<float>(y / block);
+    float* f = full.ptr<float>(y);
+    for (int x = 0; x < image.cols; ++x) f[x] = b[x / block];
+  }
+  return full;
+}
+
+}  // namespace
+
+bool StripeCurve::across_at(float along, float extend, float& across) const {
+  if (samples.empty()) return false;
+  const StripeSample& first = samples.front();
+  const StripeSample& last = samples.back();
+  if (along < first.along - extend || along > last.along + extend) return false;
+  if (samples.size() == 1) {
+    across = first.across;
+    return true;
+  }
+  auto slope_between = [](const StripeSample& a, const StripeSample& b) {
+    return (b.across - a.across) / std::max(1.0f, b.along - a.along);
+  };
+  if (along <= first.along) {
+    const StripeSample& next = samples[std::min<size_t>(samples.size() - 1, 3)];
+    across = first.across + slope_between(first, next) * (along - first.along);
+    return true;
+  }
+  if (along >= last.along) {
+    const StripeSample& prev = samples[samples.size() - 1 - std::min<size_t>(samples.size() - 1, 3)];
+    across = last.across + slope_between(prev, last) * (along - last.along);
+    return true;
+  }
+  auto it = std::lower_bound(samples.begin(), samples.end(), along,
+                             [](const StripeSample& s, float a) { return s.along < a; });
+  const StripeSample& b = *it;
+  if (b.along == along) {
+    across = b.across;
+    return true;
+  }
+  const StripeSample& a = *(it - 1);
+  const float t = (along - a.along) / (b.along - a.along);
+  across = a.across + t * (b.across - a.across);
+  return true;
+}
+
+void compute_ridges(const cv::Mat& bgr, const cv::Mat& mask, double sigma, RidgeImages& vertical,
+                    RidgeImages& horizontal_transposed) {
+  cv::Mat channels[3];
+  cv::split(bgr, channels);
+  cv::Mat brightest;
+  cv::max(channels[0], channels[1], brightest);
+  cv::max(brightest, channels[2], brightest);
+  cv::Mat gray;
+  brightest.convertTo(gray, CV_32F);
+
+  cv::Mat g, g2;
+  gaussian_kernels(sigma, g, g2);
+  cv::Mat ixx, iyy;
+  cv::sepFilter2D(gray, ixx, CV_32F, g2, g, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
+  cv::sepFilter2D(gray, iyy, CV_32F, g, g2, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
+
+  cv::Mat smooth;
+  cv::GaussianBlur(gray, smooth, cv::Size(3, 3), 0.7);
+  vertical.gray = smooth;
+  cv::transpose(smooth, horizontal_transposed.gray);
+  vertical.across = -ixx;
+  vertical.along = cv::abs(iyy);
+  vertical.bgr = bgr;
+  vertical.mask = mask;
+
+  cv::Mat across_h = -iyy, along_h = cv::abs(ixx);
+  cv::transpose(across_h, horizontal_transposed.across);
+  cv::transpose(along_h, horizontal_transposed.along);
+  cv::transpose(bgr, horizontal_transposed.bgr);
+  if (!mask.empty()) cv::transpose(mask, horizontal_transposed.mask);
+  else horizontal_transposed.mask.release();
+}
+
+std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeDetectionParams& params,
+                                        int* sample_count) {
+  const cv::Mat& across = ridges.across;
+  const cv::Mat& along = ridges.along;
+  const int width = across.cols, height = across.rows;
+  const cv::Mat local_max = local_maximum(across, std::max(4, params.local_window / 2));
+
+  std::vector<OpenCurve> open;
+  std::vector<int> owner(width + 4, -1);  // curve last seen near each column
+  int samples_found = 0;
+  const int off = params.background_offset;
+
+  for (int y = 0; y < height; ++y) {
+    const float* r = across.ptr<float>(y);
+    const float* a = along.ptr<float>(y);
+    const float* lm = local_max.ptr<float>(y);
+    const float* g = ridges.gray.ptr<float>(y);
+    const uchar* m = ridges.mask.empty() ? nullptr : ridges.mask.ptr<uchar>(y);
+    const cv::Vec3b* px = ridges.bgr.ptr<cv::Vec3b>(y);
+    for (int x = 1; x < width - 1; ++x) {
+      const float v = r[x];
+      if (v <= params.min_strength) continue;
+      if (v <= r[x - 1] || v < r[x + 1]) continue;
+      if (v < params.relative_strength * lm[x]) continue;
+      if (v < params.anisotropy * a[x]) continue;
+      if (m && !m[x]) continue;
+      const float side = std::max(g[std::max(0, x - off)], g[std::min(width - 1, x + off)]);
+      if (g[x] - side < params.symmetry * v) continue;
+      const float denom = r[x - 1] - 2.0f * v + r[x + 1];
+      float delta = denom < 0.0f ? 0.5f * (r[x - 1] - r[x + 1]) / denom : 0.0f;
+      delta = std::clamp(delta, -0.5f, 0.5f);
+
+      StripeSample s;
+      s.along = static_cast<float>(y);
+      s.across = x + delta;
+      s.strength = v;
+      s.clean = a[x] < 0.5f * v;
+      // Colour integrated across the stripe profile (x-2..x+2) minus the background beside it:
+      // lateral chromatic aberration shifts the channels' peaks apart towards the image border,
+      // so the centre pixel alone drifts in hue across the frame while the integral does not.
+      const cv::Vec3b left = px[std::max(0, x - off - 1)];
+      const cv::Vec3b right = px[std::min(width - 1, x + off + 1)];
+      cv::Vec3f sum(0, 0, 0);
+      for (int dx = -2; dx <= 2; ++dx) {
+        const cv::Vec3b c = px[std::clamp(x + dx, 0, width - 1)];
+        sum += cv::Vec3f(c[0], c[1], c[2]);
+      }
+      for (int k = 0; k < 3; ++k) s.colour[k] = sum[k] - 5.0f * std::min(left[k], right[k]);
+      ++samples_found;
+
+      // Link to the open curve whose prediction is closest.
+      int best = -1;
+      float best_err = static_cast<float>(params.link_tolerance);
+      const int cx = static_cast<int>(s.across);
+      for (int k = std::max(0, cx - 2); k <= std::min(width - 1, cx + 2); ++k) {
+        const int id = owner[k];
+        if (id < 0) continue;
+        OpenCurve& oc = open[id];
+        const int gap = y - oc.last_along;
+        if (gap <= 0 || gap > params.max_gap + 1) continue;
+        const float predicted = oc.last_across + oc.slope * gap;
+        const float err = std::abs(predicted - s.across) - 0.15f * (gap - 1);
+        if (err < best_err) {
+          best_err = err;
+          best = id;
+        }
+      }
+      if (best < 0) {
+        best = static_cast<int>(open.size());
+        open.emplace_back();
+        open.back().slope = 0.0f;
+      } else {
+        OpenCurve& oc = open[best];
+        const int gap = y - oc.last_along;
+        const float step = (s.across - oc.last_across) / gap;
+        oc.slope = oc.curve.samples.size() < 2 ? step : 0.6f * oc.slope + 0.4f * step;
+        oc.slope = std::clamp(oc.slope, -1.0f, 1.0f);
+      }
+      OpenCurve& oc = open[best];
+      oc.curve.samples.push_back(s);
+      oc.last_across = s.across;
+      oc.last_along = y;
+      owner[cx] = best;
+    }
+  }
+  if (sample_count) *sample_count = samples_found;
+
+  std::vector<StripeCurve> curves;
+  for (OpenCurve& oc : open) {
+    if (static_cast<int>(oc.curve.samples.size()) < params.min_samples) continue;
+    curves.push_back(std::move(oc.curve));
+  }
+  return curves;
+}
+
+}  // namespace gridlight::detail
