@@ -1,0 +1,257 @@
+#include "fast_hessian.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "parallel.hpp"
+
+namespace gridlight::surf_detail {
+namespace {
+
+// Every octave runs the octave-0 filters on an integral image subsampled by 2^o, so one shape
+// description serves all octaves: side S = 9 + 6 * layer (odd), lobe S / 3, half-side S / 2.
+// Dyy: a (2*lobe - 1)-wide column of three lobes weighted +1 -2 +1 (written as the whole column
+// minus 3x the middle lobe); Dxx is its transpose; Dxy: four lobe x lobe squares around a one-pixel
+// cross, +1 top-left and bottom-right, -1 elsewhere.
+// Responses are normalised by the area of one lobe (in original pixels), so each lobe contributes
+// its mean intensity. That makes the determinant comparable across scales and gives
+// hessian_threshold the meaning it has in xfeatures2d::SURF (400: about 2000 keypoints on a
+// textured 640x480 frame).
+struct FilterShape {
+  int side;
+  int lobe;
+  int half;
+  float inv_area;     // Dxx, Dyy: 1 / (lobe x (2 lobe - 1))
+  float inv_area_xy;  // Dxy: 1 / (lobe x lobe)
+};
+
+FilterShape shape_of(int octave, int layer) {
+  FilterShape f;
+  f.side = 9 + 6 * layer;
+  f.lobe = f.side / 3;
+  f.half = f.side / 2;
+  const float scale2 = static_cast<float>(1 << (2 * octave));
+  f.inv_area = 1.f / (static_cast<float>(f.lobe * (2 * f.lobe - 1)) * scale2);
+  f.inv_area_xy = 1.f / (static_cast<float>(f.lobe * f.lobe) * scale2);
+  return f;
+}
+
+constexpr float kDxyWeightSquared = 0.81f;  // the 0.9 weight of the paper, squared
+
+// Determinant at centre (x, y) of the (subsampled) integral image; the filter must fit. Also gives
+// the trace, whose sign is the keypoint's class.
+float hessian_at(const IntegralImage& ii, const FilterShape& f, int x, int y, float* trace = nullptr) {
+  const int l = f.lobe, h = f.half, m = (f.lobe - 1) / 2;
+  const std::int32_t dyy =
+      box_sum(ii, x - l + 1, y - h, x + l, y + h + 1) - 3 * box_sum(ii, x - l + 1, y - m, x + l, y + m + 1);
+  const std::int32_t dxx =
+      box_sum(ii, x - h, y - l + 1, x + h + 1, y + l) - 3 * box_sum(ii, x - m, y - l + 1, x + m + 1, y + l);
+  const std::int32_t dxy = box_sum(ii, x - l, y - l, x, y) + box_sum(ii, x + 1, y + 1, x + l + 1, y + l + 1) -
+                           box_sum(ii, x + 1, y - l, x + l + 1, y) - box_sum(ii, x - l, y + 1, x, y + l + 1);
+  const float fxx = static_cast<float>(dxx) * f.inv_area;
+  const float fyy = static_cast<float>(dyy) * f.inv_area;
+  const float fxy = static_cast<float>(dxy) * f.inv_area_xy;
+  if (trace) *trace = fxx + fyy;
+  return fxx * fyy - kDxyWeightSquared * fxy * fxy;
+}
+
+// Fills rows [y_begin, y_end) of a response map as wide as the integral image. Cells where the
+// filter does not fit are 0. The inner loop reads 32 integral entries at fixed offsets from the
+// centre column and is written so that GCC vectorises it (independent iterations, no branches).
+void hessian_rows(const IntegralImage& ii, const FilterShape& f, int y_begin, int y_end, float* map) {
+  const int width = ii.width;
+  const int l = f.lobe, h = f.half, m = (f.lobe - 1) / 2;
+  const int x_begin = h, x_end = width - h;  // centres whose filter fits
+  for (int y = y_begin; y < y_end; ++y) {
+    float* out = map + static_cast<std::ptrdiff_t>(y) * width;
+    if (y < h || y >= ii.height - h || x_end <= x_begin) {
+      std::fill(out, out + width, 0.f);
+      continue;
+    }
+    std::fill(out, out + x_begin, 0.f);
+    std::fill(out + std::max(x_begin, x_end), out + width, 0.f);
+    // Dyy rows: whole column and middle lobe; columns x - l + 1 .. x + l.
+    const std::uint32_t* yw0 = ii.row(y - h);
+    const std::uint32_t* yw1 = ii.row(y + h + 1);
+    const std::uint32_t* ym0 = ii.row(y - m);
+    const std::uint32_t* ym1 = ii.row(y + m + 1);
+    // Dxx rows y - l + 1 .. y + l.
+    const std::uint32_t* xr0 = ii.row(y - l + 1);
+    const std::uint32_t* xr1 = ii.row(y + l);
+    // Dxy rows.
+    const std::uint32_t* q0 = ii.row(y - l);
+    const std::uint32_t* q1 = ii.row(y);
+    const std::uint32_t* q2 = ii.row(y + 1);
+    const std::uint32_t* q3 = ii.row(y + l + 1);
+    const int a = -l + 1, b = l;                // Dyy columns
+    const int c0 = -h, c1 = h + 1;              // Dxx whole band
+    const int d0 = -m, d1 = m + 1;              // Dxx middle lobe
+    const int e0 = -l, e1 = 0, e2 = 1, e3 = l + 1;  // Dxy columns
+    const float inv_area = f.inv_area, inv_area_xy = f.inv_area_xy;
+    for (int x = x_begin; x < x_end; ++x) {
+      const std::uint32_t yy_whole = yw1[x + b] - yw1[x + a] - yw0[x + b] + yw0[x + a];
+      const std::uint32_t yy_mid = ym1[x + b] - ym1[x + a] - ym0[x + b] + ym0[x + a];
+      const std::uint32_t xx_whole = xr1[x + c1] - xr1[x + c0] - xr0[x + c1] + xr0[x + c0];
+      const std::uint32_t xx_mid = xr1[x + d1] - xr1[x + d0] - xr0[x + d1] + xr0[x + d0];
+      const std::uint32_t tl = q1[x + e1] - q1[x + e0] - q0[x + e1] + q0[x + e0];
+      const std::uint32_t tr = q1[x + e3] - q1[x + e2] - q0[x + e3] + q0[x + e2];
+      const std::uint32_t bl = q3[x + e1] - q3[x + e0] - q2[x + e1] + q2[x + e0];
+      const std::uint32_t br = q3[x + e3] - q3[x + e2] - q2[x + e3] + q2[x + e2];
+      const float fyy = static_cast<float>(static_cast<std::int32_t>(yy_whole - 3u * yy_mid)) * inv_area;
+      const float fxx = static_cast<float>(static_cast<std::int32_t>(xx_whole - 3u * xx_mid)) * inv_area;
+      const float fxy = static_cast<float>(static_cast<std::int32_t>(tl + br - tr - bl)) * inv_area_xy;
+      out[x] = fxx * fyy - kDxyWeightSquared * fxy * fxy;
+    }
+  }
+}
+
+// Fits a quadratic to the 3x3x3 cube (scale, y, x; centre at [1][1][1]) and returns the offset of
+// its extremum in (x, y, layer) units. False when the fit is degenerate.
+bool refine(const float cube[3][3][3], double offset[3]) {
+  const double v = cube[1][1][1];
+  const double gx = 0.5 * (cube[1][1][2] - cube[1][1][0]);
+  const double gy = 0.5 * (cube[1][2][1] - cube[1][0][1]);
+  const double gs = 0.5 * (cube[2][1][1] - cube[0][1][1]);
+  const double hxx = cube[1][1][2] + cube[1][1][0] - 2 * v;
+  const double hyy = cube[1][2][1] + cube[1][0][1] - 2 * v;
+  const double hss = cube[2][1][1] + cube[0][1][1] - 2 * v;
+  const double hxy = 0.25 * (cube[1][2][2] - cube[1][2][0] - cube[1][0][2] + cube[1][0][0]);
+  const double hxs = 0.25 * (cube[2][1][2] - cube[2][1][0] - cube[0][1][2] + cube[0][1][0]);
+  const double hys = 0.25 * (cube[2][2][1] - cube[2][0][1] - cube[0][2][1] + cube[0][0][1]);
+  // Solve H * offset = -g by Cramer's rule (H symmetric).
+  const double det = hxx * (hyy * hss - hys * hys) - hxy * (hxy * hss - hys * hxs) + hxs * (hxy * hys - hyy * hxs);
+  if (!(std::abs(det) > 1e-12)) return false;
+  const double i00 = hyy * hss - hys * hys, i01 = hxs * hys - hxy * hss, i02 = hxy * hys - hxs * hyy;
+  const double i11 = hxx * hss - hxs * hxs, i12 = hxy * hxs - hxx * hys, i22 = hxx * hyy - hxy * hxy;
+  offset[0] = -(i00 * gx + i01 * gy + i02 * gs) / det;
+  offset[1] = -(i01 * gx + i11 * gy + i12 * gs) / det;
+  offset[2] = -(i02 * gx + i12 * gy + i22 * gs) / det;
+  return true;
+}
+
+// Extrema whose fitted offset moves further than this (in samples / layers) are poorly localised
+// and dropped. 0.5 would keep only fits inside the cell but loses a sixth of the good keypoints;
+// 0.8 was the best trade on the Oxford pairs (docs/features.md).
+constexpr double kMaxOffset = 0.8;
+
+struct OctaveContext {
+  const IntegralImage* ii;
+  int octave;
+  int n_layers;  // inner layers
+  float threshold;
+  const float* maps;  // inner layer k (1-based) at maps + (k - 1) * plane
+  std::ptrdiff_t plane;
+};
+
+// The 3x3 neighbourhood of (x, y) in `layer`: from the map for inner layers, computed directly for
+// the two outer layers (they are only ever needed around candidates, so they are never filled).
+void neighbourhood(const OctaveContext& ctx, int layer, int x, int y, float out[3][3]) {
+  const int width = ctx.ii->width;
+  if (layer >= 1 && layer <= ctx.n_layers) {
+    const float* map = ctx.maps + (layer - 1) * ctx.plane;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) out[dy + 1][dx + 1] = map[(y + dy) * static_cast<std::ptrdiff_t>(width) + x + dx];
+    return;
+  }
+  const FilterShape f = shape_of(ctx.octave, layer);
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) out[dy + 1][dx + 1] = hessian_at(*ctx.ii, f, x + dx, y + dy);
+}
+
+// Maxima of inner `layer` in rows [y_begin, y_end), appended in row-major order.
+void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, std::vector<cv::KeyPoint>& out) {
+  const IntegralImage& ii = *ctx.ii;
+  const int width = ii.width;
+  // The largest filter of the 3x3x3 neighbourhood (layer + 1) must fit around every neighbour.
+  const int margin = shape_of(ctx.octave, layer + 1).half + 1;
+  const int x_begin = margin, x_end = width - margin;
+  y_begin = std::max(y_begin, margin);
+  y_end = std::min(y_end, ii.height - margin);
+  const float* map = ctx.maps + (layer - 1) * ctx.plane;
+  const float threshold = ctx.threshold;
+  const int scale = 1 << ctx.octave;
+  for (int y = y_begin; y < y_end; ++y) {
+    const float* above = map + static_cast<std::ptrdiff_t>(y - 1) * width;
+    const float* row = above + width;
+    const float* below = row + width;
+    for (int x = x_begin; x < x_end; ++x) {
+      const float v = row[x];
+      if (!(v > threshold)) continue;
+      if (!(v > row[x - 1] && v > row[x + 1] && v > above[x - 1] && v > above[x] && v > above[x + 1] &&
+            v > below[x - 1] && v > below[x] && v > below[x + 1]))
+        continue;
+      float cube[3][3][3];
+      neighbourhood(ctx, layer - 1, x, y, cube[0]);
+      neighbourhood(ctx, layer + 1, x, y, cube[2]);
+      bool is_max = true;
+      for (int s = 0; s < 3 && is_max; s += 2)
+        for (int j = 0; j < 3 && is_max; ++j)
+          for (int i = 0; i < 3; ++i)
+            if (!(v > cube[s][j][i])) {
+              is_max = false;
+              break;
+            }
+      if (!is_max) continue;
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i) cube[1][j][i] = map[(y + j - 1) * static_cast<std::ptrdiff_t>(width) + x + i - 1];
+      double offset[3];
+      if (!refine(cube, offset)) continue;
+      if (std::abs(offset[0]) > kMaxOffset || std::abs(offset[1]) > kMaxOffset || std::abs(offset[2]) > kMaxOffset)
+        continue;
+      float trace = 0.f;
+      hessian_at(ii, shape_of(ctx.octave, layer), x, y, &trace);
+      // Subsampled pixel x covers original pixels [x * scale, (x + 1) * scale); its centre is at
+      // x * scale + (scale - 1) / 2 with pixel centres on integers.
+      const float centre = 0.5f * static_cast<float>(scale - 1);
+      cv::KeyPoint kp;
+      kp.pt.x = static_cast<float>((x + offset[0]) * scale) + centre;
+      kp.pt.y = static_cast<float>((y + offset[1]) * scale) + centre;
+      kp.size = static_cast<float>((9.0 + 6.0 * (layer + offset[2])) * scale);
+      kp.angle = -1.f;
+      kp.response = v;
+      kp.octave = ctx.octave;
+      kp.class_id = trace > 0.f ? 1 : (trace < 0.f ? -1 : 0);
+      out.push_back(kp);
+    }
+  }
+}
+
+constexpr int kRowsPerChunk = 32;
+
+}  // namespace
+
+void detect_fast_hessian(const IntegralImage& ii, const DetectorParams& params, DetectorWorkspace& workspace,
+                         std::vector<cv::KeyPoint>& keypoints) {
+  const int n_layers = params.n_octave_layers;
+  for (int octave = 0; octave < params.n_octaves; ++octave) {
+    const IntegralImage* octave_ii = &ii;
+    if (octave > 0) {
+      subsample_integral(ii, 1 << octave, workspace.octave_integral);
+      octave_ii = &workspace.octave_integral;
+    }
+    // Nothing fits once the largest filter (plus the neighbourhood) exceeds the image.
+    const int needed = shape_of(octave, n_layers + 1).side + 2;
+    if (octave_ii->width < needed || octave_ii->height < needed) break;
+
+    const int width = octave_ii->width, height = octave_ii->height;
+    const std::ptrdiff_t plane = static_cast<std::ptrdiff_t>(width) * height;
+    workspace.maps.resize(static_cast<std::size_t>(plane) * n_layers);
+    const int n_chunks = (height + kRowsPerChunk - 1) / kRowsPerChunk;
+    parallel_chunks(n_chunks * n_layers, params.threads, [&](int job) {
+      const int layer = 1 + job / n_chunks, chunk = job % n_chunks;
+      const int y0 = chunk * kRowsPerChunk, y1 = std::min(height, y0 + kRowsPerChunk);
+      hessian_rows(*octave_ii, shape_of(octave, layer), y0, y1, workspace.maps.data() + (layer - 1) * plane);
+    });
+
+    const OctaveContext ctx{octave_ii, octave, n_layers, params.threshold, workspace.maps.data(), plane};
+    std::vector<std::vector<cv::KeyPoint>> found(static_cast<std::size_t>(n_chunks) * n_layers);
+    parallel_chunks(n_chunks * n_layers, params.threads, [&](int job) {
+      const int layer = 1 + job / n_chunks, chunk = job % n_chunks;
+      find_maxima(ctx, layer, chunk * kRowsPerChunk, (chunk + 1) * kRowsPerChunk, found[job]);
+    });
+    for (const auto& part : found) keypoints.insert(keypoints.end(), part.begin(), part.end());
+  }
+}
+
+}  // namespace gridlight::surf_detail
