@@ -110,8 +110,8 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     return result;
   }
 
-  detail::classify_curve_colours(vcurves, pattern_, true);
-  detail::classify_curve_colours(hcurves, pattern_, false);
+  const std::vector<float> vcentres = detail::classify_curve_colours(vcurves, pattern_, true);
+  const std::vector<float> hcentres = detail::classify_curve_colours(hcurves, pattern_, false);
   timer.lap(result.timings, "colours");
 
   std::vector<int> expected_cols(pattern_.visible_cols), expected_rows(pattern_.visible_rows);
@@ -120,11 +120,27 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
   detail::IndexingParams ip;
   ip.min_matches = options_.min_code_matches;
   ip.min_agreement = options_.min_code_agreement;
-  const std::vector<detail::CurveIndex> col_of = detail::index_curves(vcurves, topo.vertical_links, expected_cols, ip);
-  const std::vector<detail::CurveIndex> row_of = detail::index_curves(hcurves, topo.horizontal_links, expected_rows, ip);
+  std::vector<detail::CurveIndex> col_of = detail::index_curves(vcurves, topo.vertical_links, expected_cols, ip);
+  std::vector<detail::CurveIndex> row_of = detail::index_curves(hcurves, topo.horizontal_links, expected_rows, ip);
+
+  // Second pass: the curves the code decoded teach the colour classes their hues in this frame
+  // (camera response, surface tint), then everything is classified and decoded again.
+  auto refine = [&](std::vector<detail::StripeCurve>& curves, const std::vector<detail::CurveLink>& links,
+                    const std::vector<int>& expected, const std::vector<float>& centres, bool vertical,
+                    std::vector<detail::CurveIndex>& indices) {
+    std::vector<int> decoded(curves.size(), -1);
+    int n = 0;
+    for (size_t c = 0; c < curves.size(); ++c)
+      if (indices[c].index >= 0) decoded[c] = expected[indices[c].index], ++n;
+    if (n < options_.min_code_matches) return;
+    const std::vector<float> learnt = detail::learn_centres(curves, decoded, vertical, centres);
+    detail::classify_curve_colours(curves, pattern_, vertical, &learnt);
+    indices = detail::index_curves(curves, links, expected, ip);
+  };
+  refine(vcurves, topo.vertical_links, expected_cols, vcentres, true, col_of);
+  refine(hcurves, topo.horizontal_links, expected_rows, hcentres, false, row_of);
 
   // Nodes; a (col, row) claimed by two crossings is ambiguous and dropped.
-  std::map<std::pair<int, int>, int> claims;
   std::vector<GridNode> nodes;
   int undecoded = 0;
   for (const detail::Crossing& cr : topo.crossings) {
@@ -141,17 +157,32 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     node.prj_px = pattern_.projector_pixel(node.col, node.row);
     node.confidence = std::min(ci.confidence, ri.confidence);
     node.amended = ci.amended || ri.amended;
-    ++claims[{node.row, node.col}];
     nodes.push_back(node);
   }
+  // Two claims of one (col, row) within a couple of pixels are the same crossing seen through two
+  // overlapping pieces of a stripe: merged. Claims far apart contradict each other: dropped.
   int duplicates = 0;
   std::vector<GridNode> unique;
-  for (const GridNode& node : nodes) {
-    if (claims[{node.row, node.col}] > 1) {
-      ++duplicates;
+  std::map<std::pair<int, int>, std::vector<const GridNode*>> groups;
+  for (const GridNode& node : nodes) groups[{node.row, node.col}].push_back(&node);
+  for (auto& [key, group] : groups) {
+    if (group.size() == 1) {
+      unique.push_back(*group.front());
       continue;
     }
-    unique.push_back(node);
+    cv::Point2d mean(0, 0);
+    for (const GridNode* n : group) mean += n->cam_px;
+    mean *= 1.0 / group.size();
+    bool close = true;
+    for (const GridNode* n : group) close &= cv::norm(n->cam_px - mean) <= 2.0;
+    if (!close) {
+      duplicates += static_cast<int>(group.size());
+      continue;
+    }
+    GridNode merged = *group.front();
+    merged.cam_px = mean;
+    for (const GridNode* n : group) merged.confidence = std::max(merged.confidence, n->confidence);
+    unique.push_back(merged);
   }
   timer.lap(result.timings, "code");
 

@@ -15,8 +15,8 @@ float hue_diff(float a, float b) {
   return d;
 }
 
-constexpr float kMinChroma = 6.0f;        // 8-bit levels: below this a sample carries no hue
-constexpr float kMaxCentreDrift = 40.0f;  // degrees a calibrated centre may move from nominal
+constexpr float kMinChroma = 15.0f;       // 8-bit levels summed over 5 px: below, a sample carries no hue
+constexpr float kMinCentreGap = 25.0f;    // degrees between neighbouring class centres
 
 }  // namespace
 
@@ -34,7 +34,7 @@ float hue_degrees(const cv::Vec3f& bgr, float* chroma) {
 }
 
 std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, const PatternDescriptor& pattern,
-                                          bool vertical_family) {
+                                          bool vertical_family, const std::vector<float>* given_centres) {
   std::array<int, 4> labels;
   std::vector<float> centres(4);
   for (int k = 0; k < 4; ++k) {
@@ -42,7 +42,6 @@ std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, cons
     const cv::Vec3f rgb = pattern.colours[labels[k] - 1];
     centres[k] = hue_degrees(cv::Vec3f(rgb[2], rgb[1], rgb[0]));
   }
-  const std::vector<float> nominal = centres;
 
   // Mean colour per curve (clean samples, i.e. away from crossings).
   std::vector<float> curve_hue(curves.size(), -1.0f);
@@ -62,32 +61,44 @@ std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, cons
     curves[c].mean_colour = sum / static_cast<float>(std::max(1, n));
     float chroma = 0;
     const float h = hue_degrees(curves[c].mean_colour, &chroma);
+    curves[c].hue = -1.0f;
     if (chroma >= kMinChroma) {
       curve_hue[c] = h;
       curve_weight[c] = static_cast<float>(n);
+      curves[c].hue = h;
     }
   }
 
-  // k-means on the circle, seeded at the nominal hues; a centre that drifts far is reset, so a
-  // frame without one of the colours cannot steal another class's centre.
-  for (int iter = 0; iter < 8; ++iter) {
-    std::array<double, 4> sum_d{}, sum_w{};
-    for (size_t c = 0; c < curves.size(); ++c) {
-      if (curve_hue[c] < 0) continue;
-      int best = 0;
-      float best_d = 1e9f;
-      for (int k = 0; k < 4; ++k) {
-        const float d = std::abs(hue_diff(curve_hue[c], centres[k]));
-        if (d < best_d) best_d = d, best = k;
+  if (given_centres) {
+    centres = *given_centres;
+  } else {
+    // k-means on the hue circle, seeded at the nominal hues. Centres move freely (cameras shift
+    // hues by 40 degrees and more: magenta often lands near 270) but must keep the family's cyclic
+    // order and stay apart; an update that breaks that is refused, so a frame missing a colour
+    // cannot collapse two classes into one.
+    for (int iter = 0; iter < 10; ++iter) {
+      std::array<double, 4> sum_d{}, sum_w{};
+      for (size_t c = 0; c < curves.size(); ++c) {
+        if (curve_hue[c] < 0) continue;
+        int best = 0;
+        float best_d = 1e9f;
+        for (int k = 0; k < 4; ++k) {
+          const float d = std::abs(hue_diff(curve_hue[c], centres[k]));
+          if (d < best_d) best_d = d, best = k;
+        }
+        sum_d[best] += curve_weight[c] * hue_diff(curve_hue[c], centres[best]);
+        sum_w[best] += curve_weight[c];
       }
-      sum_d[best] += curve_weight[c] * hue_diff(curve_hue[c], centres[best]);
-      sum_w[best] += curve_weight[c];
-    }
-    for (int k = 0; k < 4; ++k) {
-      if (sum_w[k] <= 0) continue;
-      float moved = centres[k] + static_cast<float>(sum_d[k] / sum_w[k]);
-      if (std::abs(hue_diff(moved, nominal[k])) > kMaxCentreDrift) moved = nominal[k];
-      centres[k] = std::fmod(moved + 360.0f, 360.0f);
+      std::vector<float> moved = centres;
+      for (int k = 0; k < 4; ++k)
+        if (sum_w[k] > 0) moved[k] = std::fmod(centres[k] + static_cast<float>(sum_d[k] / sum_w[k]) + 360.0f, 360.0f);
+      bool ordered = true;
+      for (int k = 0; k < 4; ++k) {
+        const float gap = std::fmod(moved[(k + 1) % 4] - moved[k] + 720.0f, 360.0f);
+        if (gap < kMinCentreGap) ordered = false;
+      }
+      if (!ordered) break;
+      centres = moved;
     }
   }
 
@@ -117,6 +128,25 @@ std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, cons
     const int best = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
     curve.label = labels[best];
     curve.label_votes = static_cast<float>(votes[best]) / total;
+  }
+  return centres;
+}
+
+std::vector<float> learn_centres(const std::vector<StripeCurve>& curves, const std::vector<int>& decoded_labels,
+                                 bool vertical_family, const std::vector<float>& fallback) {
+  std::vector<float> centres = fallback;
+  for (int k = 0; k < 4; ++k) {
+    const int label = vertical_family ? 2 * (k + 1) : 2 * (k + 1) - 1;
+    double sx = 0, sy = 0;
+    int n = 0;
+    for (size_t c = 0; c < curves.size(); ++c) {
+      if (decoded_labels[c] != label || curves[c].hue < 0) continue;
+      const double w = static_cast<double>(curves[c].samples.size());
+      sx += w * std::cos(curves[c].hue * CV_PI / 180.0);
+      sy += w * std::sin(curves[c].hue * CV_PI / 180.0);
+      ++n;
+    }
+    if (n >= 2) centres[k] = static_cast<float>(std::fmod(std::atan2(sy, sx) * 180.0 / CV_PI + 360.0, 360.0));
   }
   return centres;
 }

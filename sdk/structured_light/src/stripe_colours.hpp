@@ -14,8 +14,16 @@ namespace gridlight::detail {
 // the frame's curves, so the class centres follow the camera's actual colour response; then every
 // clean sample votes for its nearest centre and the curve takes the majority (label_votes = share).
 // Curves with too little colour (chroma) stay at label -1. Returns the calibrated hues (degrees).
+// `centres` (optional, 4 hues in label order) skips the clustering and classifies against them;
+// the decoder uses it for a second pass with centres learnt from the curves the code decoded.
 std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, const PatternDescriptor& pattern,
-                                          bool vertical_family);
+                                          bool vertical_family, const std::vector<float>* centres = nullptr);
+
+// Hue centres (label order) learnt from decoded curves: the circular mean hue of the curves the
+// code assigned to each label (whatever their own colour said). Labels seen on fewer than 2
+// curves keep `fallback`'s centre.
+std::vector<float> learn_centres(const std::vector<StripeCurve>& curves, const std::vector<int>& decoded_labels,
+                                 bool vertical_family, const std::vector<float>& fallback);
 
 // Hue in degrees [0, 360) of a BGR colour and its chroma (max - min channel).
 float hue_degrees(const cv::Vec3f& bgr, float* chroma = nullptr);

@@ -204,11 +204,13 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
         open.emplace_back();
         open.back().slope = 0.0f;
       } else {
+        // Slope over the last ~8 samples: single-row steps are too noisy to extrapolate across
+        // the gap a crossing leaves.
         OpenCurve& oc = open[best];
-        const int gap = y - oc.last_along;
-        const float step = (s.across - oc.last_across) / gap;
-        oc.slope = oc.curve.samples.size() < 2 ? step : 0.6f * oc.slope + 0.4f * step;
-        oc.slope = std::clamp(oc.slope, -1.0f, 1.0f);
+        const std::vector<StripeSample>& prev = oc.curve.samples;
+        const StripeSample& back = prev[prev.size() > 8 ? prev.size() - 8 : 0];
+        const float span = static_cast<float>(y) - back.along;
+        oc.slope = span > 0 ? std::clamp((s.across - back.across) / span, -1.0f, 1.0f) : 0.0f;
       }
       OpenCurve& oc = open[best];
       oc.curve.samples.push_back(s);
@@ -219,8 +221,49 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
   }
   if (sample_count) *sample_count = samples_found;
 
+  // Join fragments: a stripe slanted by 20-40 degrees, or crossing dark print, often breaks into
+  // pieces that overlap by a few samples or leave a gap; a later piece that continues an earlier
+  // one's line is appended to it.
+  std::vector<int> order(open.size());
+  for (size_t k = 0; k < open.size(); ++k) order[k] = static_cast<int>(k);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return open[a].curve.samples.front().along < open[b].curve.samples.front().along;
+  });
+  std::vector<bool> absorbed(open.size(), false);
+  for (size_t oi = 0; oi < order.size(); ++oi) {
+    const int b = order[oi];
+    StripeCurve& cb = open[b].curve;
+    if (cb.samples.size() < 3) continue;
+    const StripeSample& start = cb.samples.front();
+    int best = -1;
+    float best_err = static_cast<float>(params.link_tolerance);
+    for (size_t oj = 0; oj < oi; ++oj) {
+      const int a = order[oj];
+      if (absorbed[a]) continue;
+      const StripeCurve& ca = open[a].curve;
+      if (ca.samples.size() < 3) continue;
+      const float end = ca.samples.back().along;
+      const float gap = start.along - end;
+      if (gap < -4.0f || gap > 2.0f * params.max_gap) continue;
+      if (cb.samples.back().along <= end) continue;
+      float predicted;
+      if (!ca.across_at(start.along, std::max(0.0f, gap) + 1.0f, predicted)) continue;
+      const float err = std::abs(predicted - start.across) - 0.05f * std::max(0.0f, gap);
+      if (err < best_err) best_err = err, best = a;
+    }
+    if (best < 0) continue;
+    StripeCurve& ca = open[best].curve;
+    const float end = ca.samples.back().along;
+    for (const StripeSample& smp : cb.samples)
+      if (smp.along > end) ca.samples.push_back(smp);
+    absorbed[b] = true;
+    // The joined curve keeps its place in `order` (by start), so later pieces can still attach.
+  }
+
   std::vector<StripeCurve> curves;
-  for (OpenCurve& oc : open) {
+  for (size_t k = 0; k < open.size(); ++k) {
+    if (absorbed[k]) continue;
+    OpenCurve& oc = open[k];
     if (static_cast<int>(oc.curve.samples.size()) < params.min_samples) continue;
     curves.push_back(std::move(oc.curve));
   }

@@ -22,6 +22,7 @@ struct StripeCurve {
   int label = -1;           // colour label 1..8 after classification, -1 unknown
   float label_votes = 0.0f; // fraction of clean samples voting for `label`
   cv::Vec3f mean_colour;    // mean background-subtracted BGR of the clean samples
+  float hue = -1.0f;        // hue of mean_colour in degrees, -1 when it has too little chroma
 
   // Across-coordinate at `along` by linear interpolation between samples (extrapolated by the end
   // slope up to `extend` beyond the ends); false outside.
@@ -42,7 +43,7 @@ struct StripeDetectionParams {
   int local_window = 31;
   double anisotropy = 1.0;
   int max_gap = 6;
-  double link_tolerance = 1.0;
+  double link_tolerance = 1.5;
   int min_samples = 6;
   int background_offset = 3;  // px beside the stripe where background is read
   // A stripe is brighter than BOTH sides by at least this times its ridge strength. The second

@@ -70,7 +70,28 @@ int main(int argc, char** argv) {
     std::snprintf(txt, sizeof(txt), "%d", hi[k].index);
     cv::putText(out, txt, cv::Point2f(s.along * 2, s.across * 2 - 2), cv::FONT_HERSHEY_PLAIN, 0.7, cv::Scalar(200, 200, 255));
   }
-  for (const auto& cr : topo.crossings) cv::circle(out, cr.pos * 2, 2, cv::Scalar(255, 255, 255), 1);
+  int no_col = 0, no_row = 0, both = 0;
+  for (const auto& cr : topo.crossings) {
+    const bool c = vi[cr.v].index >= 0, r = hi[cr.h].index >= 0;
+    no_col += !c && r, no_row += c && !r, both += !c && !r;
+    cv::circle(out, cr.pos * 2, 3, c && r ? cv::Scalar(255, 255, 255) : (c ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 0, 0)), c && r ? 1 : 2);
+  }
+  std::printf("crossings without col %d, without row %d, without both %d\n", no_col, no_row, both);
+  std::map<std::pair<int, int>, std::vector<int>> claims;
+  for (size_t k = 0; k < topo.crossings.size(); ++k) {
+    const auto& cr = topo.crossings[k];
+    if (vi[cr.v].index >= 0 && hi[cr.h].index >= 0) claims[{vi[cr.v].index, hi[cr.h].index}].push_back((int)k);
+  }
+  int dup = 0;
+  for (auto& [key, list] : claims)
+    if (list.size() > 1) {
+      dup += (int)list.size();
+      if (dup < 30)
+        for (int k : list)
+          std::printf("dup (%d,%d): crossing %d at %.1f %.1f v %d h %d\n", key.first, key.second, k, topo.crossings[k].pos.x,
+                      topo.crossings[k].pos.y, topo.crossings[k].v, topo.crossings[k].h);
+    }
+  std::printf("duplicate-claimed crossings %d\n", dup);
   cv::imwrite(argv[2], out);
   // Label histogram per family and a colour dump.
   std::map<int, int> hv, hhh;
