@@ -1,1 +1,53 @@
-# Module not built yet: see the issues.
+# libgridlight: the stable C ABI, one shared library with the SDK linked in.
+add_library(gridlight_capi SHARED
+  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp)
+add_library(Gridlight::gridlight ALIAS gridlight_capi)
+set_target_properties(gridlight_capi PROPERTIES
+  OUTPUT_NAME gridlight
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}
+  C_VISIBILITY_PRESET hidden
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map)
+target_include_directories(gridlight_capi
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light opencv_imgproc)
+target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map -Wl,--no-undefined)
+gridlight_set_warnings(gridlight_capi)
+
+# Install: header, library, pkg-config file and a CMake package (find_package(Gridlight)).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS gridlight_capi EXPORT GridlightTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/gridlight/gridlight.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/gridlight)
+install(EXPORT GridlightTargets NAMESPACE Gridlight:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Gridlight)
+configure_package_config_file(GridlightConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/GridlightConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Gridlight)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/GridlightConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/GridlightConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/GridlightConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Gridlight)
+configure_file(gridlight.pc.in ${CMAKE_CURRENT_BINARY_DIR}/gridlight.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gridlight.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# The header is C99 and clean under -pedantic.
+add_library(gridlight_header_c99_check OBJECT tests/header_c99_check.c)
+target_include_directories(gridlight_header_c99_check PRIVATE include)
+set_target_properties(gridlight_header_c99_check PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(gridlight_header_c99_check PRIVATE -Wall -Wextra -pedantic -Werror)
+
+gridlight_add_test(capi_test
+  SOURCES tests/capi_test.cpp
+  LINKS gridlight_capi)
+
+# The exported symbols must be exactly the committed list (abi/symbols.txt): adding one means
+# updating the list on purpose; removing one breaks apps.
+if(GRIDLIGHT_BUILD_TESTS)
+  add_test(NAME capi_exported_symbols_match_the_committed_list
+           COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:gridlight_capi> -DLIST=${CMAKE_CURRENT_SOURCE_DIR}/abi/symbols.txt
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_symbols.cmake)
+endif()

@@ -1,0 +1,163 @@
+/*
+ * libgridlight: the stable C ABI of the Gridlight AR SDK.
+ *
+ * C99, also valid C++. Everything here is binary-compatible across releases of the same major
+ * version:
+ *  - Objects are opaque handles, made by *_create / *_load and released by *_destroy;
+ *    destroy(NULL) does nothing.
+ *  - Every function that can fail returns an int32_t status (GRIDLIGHT_OK = 0 or a
+ *    GRIDLIGHT_ERROR_* code; the values are fixed and only ever appended to). The detail of the
+ *    last failure on the calling thread is in gridlight_last_error_message().
+ *  - Option structs start with `uint32_t struct_size`; initialise them with their *_INIT macro.
+ *    The library accepts structs from older headers (smaller struct_size: the missing fields take
+ *    their defaults) and rejects a larger struct whose unknown tail is not all zero.
+ *  - No enum types and no growing structs are passed by value; the few value types passed by
+ *    pointer without struct_size (image view, pose, intrinsics) are frozen forever.
+ *  - No C++ exception crosses this boundary, and no function aborts the host process.
+ *
+ * Threading: a handle (rig, session, renderer, ...) may be used by one thread at a time;
+ * different handles may be used concurrently from different threads. Callbacks fire on the thread
+ * that made the call that triggers them, before that call returns.
+ *
+ * Pixels follow OpenCV: 0-based, (0,0) is the centre of the top-left pixel. Poses are
+ * cam_from_world in OpenCV camera axes (x right, y down, z forward), in the rig's units.
+ */
+#ifndef GRIDLIGHT_GRIDLIGHT_H_
+#define GRIDLIGHT_GRIDLIGHT_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#if defined(_WIN32)
+#define GRIDLIGHT_API
+#else
+#define GRIDLIGHT_API __attribute__((visibility("default")))
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- Versions --------------------------------------------------------------------------- */
+
+#define GRIDLIGHT_VERSION_MAJOR 0
+#define GRIDLIGHT_VERSION_MINOR 1
+#define GRIDLIGHT_VERSION_PATCH 0
+/* major * 10000 + minor * 100 + patch, of the header the app was compiled with. */
+#define GRIDLIGHT_HEADER_VERSION \
+  (GRIDLIGHT_VERSION_MAJOR * 10000 + GRIDLIGHT_VERSION_MINOR * 100 + GRIDLIGHT_VERSION_PATCH)
+
+/* The version of the library loaded at run time, in the GRIDLIGHT_HEADER_VERSION encoding. */
+GRIDLIGHT_API int32_t gridlight_runtime_version(void);
+/* "0.1.0": the runtime version as text (static storage). */
+GRIDLIGHT_API const char* gridlight_runtime_version_string(void);
+
+/* ---- Status codes (fixed values, append-only) ------------------------------------------- */
+
+#define GRIDLIGHT_OK 0
+#define GRIDLIGHT_ERROR_INVALID_ARGUMENT 1 /* NULL, bad size or stride, NaN, out-of-range value */
+#define GRIDLIGHT_ERROR_STRUCT_SIZE 2      /* struct_size too small or an unknown non-zero tail */
+#define GRIDLIGHT_ERROR_FILE 3             /* missing, unreadable or malformed file */
+#define GRIDLIGHT_ERROR_INVALID_STATE 4    /* called in the wrong state (e.g. track before scan) */
+#define GRIDLIGHT_ERROR_NOT_IMPLEMENTED 5  /* a stage this build does not have yet */
+#define GRIDLIGHT_ERROR_CANCELLED 6        /* a progress callback asked to stop */
+#define GRIDLIGHT_ERROR_BUFFER_TOO_SMALL 7 /* caller buffer too small; the needed size is reported */
+#define GRIDLIGHT_ERROR_OUT_OF_MEMORY 8
+#define GRIDLIGHT_ERROR_INTERNAL 9         /* a bug in Gridlight: please report the message */
+
+/* A short, static description of a status code ("invalid argument"); never NULL. */
+GRIDLIGHT_API const char* gridlight_status_string(int32_t status);
+/* The message of the last failed call on this thread ("" when none). Valid until the next call
+ * into the library on this thread. */
+GRIDLIGHT_API const char* gridlight_last_error_message(void);
+
+/* ---- Logging ---------------------------------------------------------------------------- */
+
+#define GRIDLIGHT_LOG_DEBUG 0
+#define GRIDLIGHT_LOG_INFO 1
+#define GRIDLIGHT_LOG_WARNING 2
+#define GRIDLIGHT_LOG_ERROR 3
+
+typedef void (*gridlight_log_callback)(int32_t level, const char* message, void* user_data);
+/* Routes library messages at `min_level` and above to `callback` (NULL: silence, the default).
+ * Process-wide; the callback runs on the thread whose call logs. */
+GRIDLIGHT_API int32_t gridlight_set_log_callback(gridlight_log_callback callback, void* user_data, int32_t min_level);
+
+/* ---- Frozen value types ----------------------------------------------------------------- */
+
+#define GRIDLIGHT_PIXEL_GRAY8 1
+#define GRIDLIGHT_PIXEL_BGR8 2
+#define GRIDLIGHT_PIXEL_RGB8 3
+#define GRIDLIGHT_PIXEL_RGBA8 4
+#define GRIDLIGHT_PIXEL_YUYV 5 /* 4:2:2, 2 bytes per pixel, even width */
+
+/* A view of pixels owned by the caller. stride_bytes >= width * bytes per pixel. */
+typedef struct gridlight_image_view {
+  const void* data;
+  int32_t width;
+  int32_t height;
+  int32_t stride_bytes;
+  int32_t pixel_format; /* GRIDLIGHT_PIXEL_* */
+  double timestamp;     /* seconds, any epoch; carried through to results */
+} gridlight_image_view;
+
+/* A rigid transform: X_target = rotation * X_source + translation (rotation row-major). */
+typedef struct gridlight_pose {
+  double rotation[9];
+  double translation[3];
+} gridlight_pose;
+
+/* Pinhole intrinsics with OpenCV distortion (k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4]]]). */
+typedef struct gridlight_intrinsics {
+  int32_t width;
+  int32_t height;
+  double fx, fy, cx, cy;
+  int32_t distortion_count; /* 0, 4, 5, 8 or 12 */
+  int32_t reserved;         /* must be 0 */
+  double distortion[12];
+} gridlight_intrinsics;
+
+/* The column-major 4x4 OpenGL view matrix (OpenGL eye axes) of a cam_from_world pose. */
+GRIDLIGHT_API int32_t gridlight_pose_to_gl_view(const gridlight_pose* cam_from_world, float out_matrix[16]);
+
+/* ---- Rig -------------------------------------------------------------------------------- */
+
+typedef struct gridlight_rig gridlight_rig;
+
+/* Loads a rig file (Gridlight YAML, ProCamCalib calibration.yml, or OpenCV stereo naming; the
+ * format is detected). Projector and camera sizes may be given for formats that lack them
+ * (0 = from the file, or from calib-info.yml beside it). */
+GRIDLIGHT_API int32_t gridlight_rig_load(const char* path, int32_t projector_width, int32_t projector_height,
+                                         gridlight_rig** out_rig);
+/* The virtual rig's default: the thesis camera and projector. */
+GRIDLIGHT_API int32_t gridlight_rig_create_default(gridlight_rig** out_rig);
+GRIDLIGHT_API int32_t gridlight_rig_create(const gridlight_intrinsics* camera, const gridlight_intrinsics* projector,
+                                           const gridlight_pose* prj_from_cam, gridlight_rig** out_rig);
+GRIDLIGHT_API void gridlight_rig_destroy(gridlight_rig* rig);
+GRIDLIGHT_API int32_t gridlight_rig_get(const gridlight_rig* rig, gridlight_intrinsics* camera,
+                                        gridlight_intrinsics* projector, gridlight_pose* prj_from_cam);
+/* Writes the rig in Gridlight's own format. */
+GRIDLIGHT_API int32_t gridlight_rig_save(const gridlight_rig* rig, const char* path);
+
+/* ---- Pattern ---------------------------------------------------------------------------- */
+
+typedef struct gridlight_pattern_options {
+  uint32_t struct_size;
+  int32_t canvas_width;  /* 0: dense pattern on the projector image; else the canvas (cropped) */
+  int32_t canvas_height;
+  float brightness;      /* 0: default 1.0 */
+} gridlight_pattern_options;
+#define GRIDLIGHT_PATTERN_OPTIONS_INIT {sizeof(gridlight_pattern_options), 0, 0, 1.0f}
+
+/* Renders the colour-grid pattern for the rig's projector as BGR8 into `bgr`, rows of
+ * `stride_bytes`. With bgr == NULL only reports the size. A buffer that is too small gives
+ * GRIDLIGHT_ERROR_BUFFER_TOO_SMALL with the size still reported. */
+GRIDLIGHT_API int32_t gridlight_pattern_render(const gridlight_rig* rig, const gridlight_pattern_options* options,
+                                               uint8_t* bgr, size_t buffer_bytes, int32_t stride_bytes,
+                                               int32_t* out_width, int32_t* out_height);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* GRIDLIGHT_GRIDLIGHT_H_ */
