@@ -16,6 +16,8 @@ target_include_directories(gridlight_capi
 target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light opencv_imgproc)
 target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map -Wl,--no-undefined)
 gridlight_set_warnings(gridlight_capi)
+# Debug info in the C ABI's own objects lets abidiff compare struct layouts, not just symbols.
+target_compile_options(gridlight_capi PRIVATE -g)
 
 # Install: header, library, pkg-config file and a CMake package (find_package(Gridlight)).
 include(GNUInstallDirs)
@@ -50,4 +52,14 @@ if(GRIDLIGHT_BUILD_TESTS)
   add_test(NAME capi_exported_symbols_match_the_committed_list
            COMMAND ${CMAKE_COMMAND} -DLIB=$<TARGET_FILE:gridlight_capi> -DLIST=${CMAKE_CURRENT_SOURCE_DIR}/abi/symbols.txt
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_symbols.cmake)
+endif()
+
+# abidiff against the committed baseline (abi/libgridlight.abi, made with abidw): additions pass,
+# an incompatible change (removed symbol, changed struct layout or signature) fails.
+find_program(GRIDLIGHT_ABIDIFF abidiff)
+if(GRIDLIGHT_BUILD_TESTS AND GRIDLIGHT_ABIDIFF AND NOT GRIDLIGHT_SANITIZE)
+  add_test(NAME capi_abi_is_compatible_with_the_baseline
+           COMMAND ${CMAKE_COMMAND} -DABIDIFF=${GRIDLIGHT_ABIDIFF} -DLIB=$<TARGET_FILE:gridlight_capi>
+                   -DBASELINE=${CMAKE_CURRENT_SOURCE_DIR}/abi/libgridlight.abi -DHEADERS=${CMAKE_CURRENT_SOURCE_DIR}/include
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_abi.cmake)
 endif()

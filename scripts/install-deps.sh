@@ -11,6 +11,7 @@ packages=(
   libv4l-dev libturbojpeg0-dev
   libassimp-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
+  abigail-tools clang libclang-rt-14-dev
   python3
 )
 
