@@ -1,0 +1,53 @@
+// gridlight_procam_evaluate: calibrates rig-a from its board views and compares with the
+// reference calibration.yml, printing every figure of issue 9's bars.
+//
+//   gridlight_procam_evaluate [DATA_DIR] [VIEWS]
+#include <cmath>
+#include <cstdio>
+
+#include "gridlight/calibration/procam_calibration.hpp"
+#include "gridlight/calibration/procam_folder.hpp"
+#include "gridlight/calibration/rig_file.hpp"
+
+using namespace gridlight;
+
+int main(int argc, char** argv) {
+  const std::string data = argc > 1 ? argv[1] : GRIDLIGHT_DATA_DIR;
+  const std::string dir = data + "/procam/rig-a";
+  const std::vector<int> ids = parse_view_list(argc > 2 ? argv[2] : "1-8");
+  const ProcamFolderInfo info = read_procam_folder_info(dir);
+  ProcamCalibrationOptions options;
+  options.board = info.board;
+  options.projector_size = info.projector_size;
+  options.canvas_size = cropped_canvas_size(info.projector_size);
+  const ProcamCalibration cal = calibrate_procam(load_procam_views(dir, ids), options,
+      [](const ProcamViewObservations& o, const std::string& reason) {
+        std::printf("view %02d: %zu corners, %d nodes decoded %s\n", o.id, o.corners.size(), o.decoded_nodes,
+                    reason.c_str());
+      });
+  std::printf("%s\n%s\n", cal.summary().c_str(), cal.timings.summary().c_str());
+  for (const ProcamViewErrors& v : cal.views) {
+    std::printf("view %02d board %.3f cam %.3f prj %.3f stereo %.3f nodes %d/%d/%d\n", v.id, v.board_rms_px,
+                v.camera_rms_px, v.projector_rms_px, v.stereo_rms_px, v.nodes_used, v.nodes_bright, v.nodes_decoded);
+  }
+  for (const SkippedView& s : cal.skipped) std::printf("skipped %02d: %s\n", s.id, s.reason.c_str());
+  const RigCalibration ref = load_rig(dir + "/calibration.yml").rig;
+  const RigCalibration& ours = cal.rig;
+  auto pct = [](double a, double b) { return 100.0 * (a - b) / b; };
+  std::printf("camera    fx %.1f (ref %.1f, %+.2f%%) fy %.1f (ref %.1f, %+.2f%%) c (%.1f, %.1f) ref (%.1f, %.1f) |dc| %.1f px\n",
+              ours.camera.fx, ref.camera.fx, pct(ours.camera.fx, ref.camera.fx), ours.camera.fy, ref.camera.fy,
+              pct(ours.camera.fy, ref.camera.fy), ours.camera.cx, ours.camera.cy, ref.camera.cx, ref.camera.cy,
+              std::hypot(ours.camera.cx - ref.camera.cx, ours.camera.cy - ref.camera.cy));
+  std::printf("projector fx %.1f (ref %.1f, %+.2f%%) fy %.1f (ref %.1f, %+.2f%%) c (%.1f, %.1f) ref (%.1f, %.1f) |dc| %.1f px\n",
+              ours.projector.fx, ref.projector.fx, pct(ours.projector.fx, ref.projector.fx), ours.projector.fy,
+              ref.projector.fy, pct(ours.projector.fy, ref.projector.fy), ours.projector.cx, ours.projector.cy,
+              ref.projector.cx, ref.projector.cy,
+              std::hypot(ours.projector.cx - ref.projector.cx, ours.projector.cy - ref.projector.cy));
+  const cv::Vec3d t = ours.prj_from_cam.t, tr = ref.prj_from_cam.t;
+  const double angle = std::acos(std::min(1.0, t.dot(tr) / (cv::norm(t) * cv::norm(tr)))) * 180.0 / CV_PI;
+  std::printf("T (%.1f, %.1f, %.1f) ref (%.1f, %.1f, %.1f): length %+.2f%%, direction %.2f deg\n", t[0], t[1], t[2],
+              tr[0], tr[1], tr[2], pct(cv::norm(t), cv::norm(tr)), angle);
+  std::printf("R differs by %.3f deg\n",
+              rotation_angle_between(ours.prj_from_cam.R, ref.prj_from_cam.R) * 180.0 / CV_PI);
+  return 0;
+}
