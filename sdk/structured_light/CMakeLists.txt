@@ -8,6 +8,9 @@ gridlight_add_library(gridlight_structured_light
     src/grid_topology.cpp
     src/stripe_indexing.cpp
     src/grid_decoder.cpp
+    src/reconstruction.cpp
+    src/scanner.cpp
+    src/debug_image.cpp
   PUBLIC_LINKS gridlight_core gridlight_geometry gridlight_mesh opencv_core
   PRIVATE_LINKS opencv_imgproc)
 
