@@ -10,7 +10,7 @@ gridlight_add_library(gridlight_renderer
     src/gl_platform.cpp src/platform_egl.cpp src/platform_osmesa.cpp src/gl_functions.cpp
     src/shader_sources.cpp src/shader_program.cpp src/gpu_resources.cpp
     src/camera_maps.cpp src/image_pass.cpp src/scene_pass.cpp src/pixel_copy.cpp
-    src/renderer.cpp src/options.cpp src/builtin_shapes.cpp src/image_output.cpp
+    src/renderer.cpp src/options.cpp src/malloc_tuning.cpp src/builtin_shapes.cpp src/image_output.cpp
   PUBLIC_LINKS gridlight_core gridlight_geometry gridlight_mesh opencv_core
   PRIVATE_LINKS PkgConfig::GRIDLIGHT_EGL PkgConfig::GRIDLIGHT_OSMESA opencv_imgproc opencv_imgcodecs
                 opencv_calib3d opencv_videoio)

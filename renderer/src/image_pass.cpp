@@ -5,7 +5,7 @@
 
 namespace gridlight::detail {
 
-void ImagePass::create(const GlFunctions& gl) {
+void ImagePass::build_general(const GlFunctions& gl) {
   program_ = build_program(gl, kImageVertexShader, kImageFragmentShader, "image");
   u_image_ = gl.GetUniformLocation(program_, "u_image");
   u_map_ = gl.GetUniformLocation(program_, "u_map");
@@ -14,21 +14,46 @@ void ImagePass::create(const GlFunctions& gl) {
   u_output_size_ = gl.GetUniformLocation(program_, "u_output_size");
   u_source_size_ = gl.GetUniformLocation(program_, "u_source_size");
   u_outside_ = gl.GetUniformLocation(program_, "u_outside");
-  // Core profile draws nothing without a bound vertex array, even one with no attributes.
-  gl.GenVertexArrays(1, &vao_);
+}
+
+void ImagePass::build_copy(const GlFunctions& gl) {
+  copy_program_ = build_program(gl, kImageCopyVertexShader, kImageCopyFragmentShader, "image copy");
+  u_copy_image_ = gl.GetUniformLocation(copy_program_, "u_image");
 }
 
 void ImagePass::destroy(const GlFunctions& gl) {
   if (program_) gl.DeleteProgram(program_);
+  if (copy_program_) gl.DeleteProgram(copy_program_);
   if (vao_) gl.DeleteVertexArrays(1, &vao_);
-  program_ = vao_ = 0;
+  program_ = copy_program_ = vao_ = 0;
 }
 
 void ImagePass::draw(const GlFunctions& gl, const Source& source, GLuint map, cv::Size output_size,
                      const cv::Vec4f& outside) {
-  gl.UseProgram(program_);
+  // Core profile draws nothing without a bound vertex array, even one with no attributes.
+  if (vao_ == 0) gl.GenVertexArrays(1, &vao_);
+  gl.Disable(GL_DEPTH_TEST);
+  gl.DepthMask(GL_FALSE);
+  gl.BindVertexArray(vao_);
   gl.ActiveTexture(GL_TEXTURE0);
   gl.BindTexture(GL_TEXTURE_2D, source.texture);
+  if (map == 0 && !source.bottom_up) {
+    // Same size: every output pixel centre is a texel centre, so nearest gives what linear
+    // would, cheaper. Scaled: linear.
+    const GLint filter = source.size == output_size ? GL_NEAREST : GL_LINEAR;
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
+    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
+    if (copy_program_ == 0) build_copy(gl);
+    gl.UseProgram(copy_program_);
+    gl.Uniform1i(u_copy_image_, 0);
+    gl.DrawArrays(GL_TRIANGLES, 0, 3);
+    gl.DepthMask(GL_TRUE);
+    return;
+  }
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  if (program_ == 0) build_general(gl);
+  gl.UseProgram(program_);
   gl.Uniform1i(u_image_, 0);
   gl.ActiveTexture(GL_TEXTURE1);
   gl.BindTexture(GL_TEXTURE_2D, map);
@@ -39,9 +64,6 @@ void ImagePass::draw(const GlFunctions& gl, const Source& source, GLuint map, cv
   gl.Uniform2f(u_output_size_, static_cast<float>(output_size.width), static_cast<float>(output_size.height));
   gl.Uniform2f(u_source_size_, static_cast<float>(source.size.width), static_cast<float>(source.size.height));
   gl.Uniform4f(u_outside_, outside[0], outside[1], outside[2], outside[3]);
-  gl.Disable(GL_DEPTH_TEST);
-  gl.DepthMask(GL_FALSE);
-  gl.BindVertexArray(vao_);
   gl.DrawArrays(GL_TRIANGLES, 0, 3);
   gl.DepthMask(GL_TRUE);
 }

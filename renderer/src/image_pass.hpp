@@ -11,7 +11,6 @@ namespace gridlight::detail {
 
 class ImagePass {
  public:
-  void create(const GlFunctions& gl);
   void destroy(const GlFunctions& gl);
 
   struct Source {
@@ -24,7 +23,11 @@ class ImagePass {
   void draw(const GlFunctions& gl, const Source& source, GLuint map, cv::Size output_size, const cv::Vec4f& outside);
 
  private:
-  GLuint program_ = 0, vao_ = 0;
+  // Programs are built on first use (see ScenePass).
+  void build_general(const GlFunctions& gl);
+  void build_copy(const GlFunctions& gl);
+  GLuint program_ = 0, copy_program_ = 0, vao_ = 0;
+  GLint u_copy_image_ = -1;
   GLint u_image_ = -1, u_map_ = -1, u_use_map_ = -1, u_bottom_up_ = -1, u_output_size_ = -1, u_source_size_ = -1,
         u_outside_ = -1;
 };

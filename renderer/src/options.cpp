@@ -63,6 +63,19 @@ void Material::check() const {
   }
 }
 
+namespace {
+Material shaded(Shading shading, cv::Scalar bgr) {
+  Material m;
+  m.shading = shading;
+  m.color = bgr;
+  return m;
+}
+}  // namespace
+
+Material Material::unlit(cv::Scalar bgr) { return shaded(Shading::kUnlit, bgr); }
+Material Material::lambert(cv::Scalar bgr) { return shaded(Shading::kLambert, bgr); }
+Material Material::phong(cv::Scalar bgr) { return shaded(Shading::kPhong, bgr); }
+
 int bytes_per_pixel(PixelFormat format) {
   switch (format) {
     case PixelFormat::kRgba8: return 4;

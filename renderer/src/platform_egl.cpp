@@ -5,7 +5,7 @@
 #include <EGL/eglext.h>
 
 #include <cstring>
-#include <map>
+#include <set>
 #include <mutex>
 #include <string>
 
@@ -41,56 +41,31 @@ bool has_extension(const char* list, const char* name) {
   return false;
 }
 
-// EGL hands out one EGLDisplay per native display and eglTerminate ends it for every user, so
-// renderers on several threads count their uses and the last one out terminates.
-std::mutex& display_mutex() {
-  static std::mutex m;
-  return m;
-}
-std::map<EGLDisplay, int>& display_users() {
-  static std::map<EGLDisplay, int> users;
-  return users;
-}
-
-void acquire_display(EGLDisplay display, const std::string& name) {
-  std::lock_guard<std::mutex> lock(display_mutex());
-  int& users = display_users()[display];
-  if (users == 0) {
-    EGLint major = 0, minor = 0;
-    if (!eglInitialize(display, &major, &minor)) {
-      display_users().erase(display);
-      throw InvalidState(name + ": eglInitialize failed (" + egl_error_text() + ")");
-    }
+// EGL hands out one EGLDisplay per native display, shared by every renderer in the process, and
+// eglTerminate would end it for all of them (on every thread). So each display is initialised
+// once and left to Mesa's exit handler: re-initialising costs ~40 ms (driver load) per renderer.
+void initialize_once(EGLDisplay display, const std::string& name) {
+  static std::mutex mutex;
+  static std::set<EGLDisplay> initialized;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (initialized.count(display)) return;
+  EGLint major = 0, minor = 0;
+  if (!eglInitialize(display, &major, &minor)) {
+    throw InvalidState(name + ": eglInitialize failed (" + egl_error_text() + ")");
   }
-  ++users;
-}
-
-void release_display(EGLDisplay display) {
-  std::lock_guard<std::mutex> lock(display_mutex());
-  auto it = display_users().find(display);
-  if (it == display_users().end()) return;
-  if (--it->second == 0) {
-    eglTerminate(display);
-    display_users().erase(it);
-  }
+  initialized.insert(display);
 }
 
 class EglPlatform final : public GlPlatform {
  public:
   EglPlatform(std::string name, EGLDisplay display) : name_(std::move(name)), display_(display) {
-    acquire_display(display_, name_);
-    try {
-      create_context();
-    } catch (...) {
-      release_display(display_);
-      throw;
-    }
+    initialize_once(display_, name_);
+    create_context();
   }
 
   ~EglPlatform() override {
     if (eglGetCurrentContext() == context_) release_current();
     eglDestroyContext(display_, context_);
-    release_display(display_);
   }
 
   std::string name() const override { return name_; }

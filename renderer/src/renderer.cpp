@@ -20,6 +20,7 @@
 #include "gridlight/core/error.hpp"
 #include "gridlight/geometry/gl_camera.hpp"
 #include "image_pass.hpp"
+#include "malloc_tuning.hpp"
 #include "pixel_copy.hpp"
 #include "scene_pass.hpp"
 
@@ -124,6 +125,9 @@ struct Renderer::Impl {
     gl_ready = true;
     gl_renderer = reinterpret_cast<const char*>(gl.GetString(GL_RENDERER));
     gl_version = reinterpret_cast<const char*>(gl.GetString(GL_VERSION));
+    if (options.tune_malloc_for_software_gl && detail::is_software_renderer(gl_renderer)) {
+      detail::keep_freed_heap_mapped();
+    }
     GLint max_renderbuffer = 0, max_texture = 0, max_samples = 0, max_viewport[2] = {0, 0};
     gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_renderbuffer);
     gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_texture);
@@ -136,8 +140,6 @@ struct Renderer::Impl {
     }
     samples = options.msaa_samples > 1 ? std::min(options.msaa_samples, max_samples) : 0;
     if (samples < 2) samples = 0;
-    scene.create(gl);
-    image_pass.create(gl);
     scene_fb.create(gl, options.size, samples, true, false);
     output_fb.create(gl, options.size, 0, false, false);
     check_gl(gl, "creating the renderer");

@@ -48,10 +48,8 @@ ScenePass::Program ScenePass::locate(const GlFunctions& gl, GLuint id) {
   p.model_view = gl.GetUniformLocation(id, "u_model_view");
   p.projection = gl.GetUniformLocation(id, "u_projection");
   p.normal_matrix = gl.GetUniformLocation(id, "u_normal_matrix");
-  p.color_source = gl.GetUniformLocation(id, "u_color_source");
   p.color = gl.GetUniformLocation(id, "u_color");
   p.texture = gl.GetUniformLocation(id, "u_texture");
-  p.shading = gl.GetUniformLocation(id, "u_shading");
   p.light_direction = gl.GetUniformLocation(id, "u_light_direction");
   p.ambient = gl.GetUniformLocation(id, "u_ambient");
   p.diffuse = gl.GetUniformLocation(id, "u_diffuse");
@@ -62,21 +60,26 @@ ScenePass::Program ScenePass::locate(const GlFunctions& gl, GLuint id) {
   return p;
 }
 
-void ScenePass::create(const GlFunctions& gl) {
-  mesh_ = locate(gl, build_program(gl, kMeshVertexShader, kMeshFragmentShader, "mesh"));
-  try {
-    depth_ = locate(gl, build_program(gl, kMeshVertexShader, kDepthFragmentShader, "occluder depth"));
-  } catch (...) {
-    gl.DeleteProgram(mesh_.id);
-    mesh_ = {};
-    throw;
-  }
+// Programs are built on first use: a renderer that never draws an occluder never pays for its
+// shader, and creating a renderer stays cheap (llvmpipe compiles each program on its first draw).
+const ScenePass::Program& ScenePass::depth_program(const GlFunctions& gl) {
+  if (depth_.id == 0) depth_ = locate(gl, build_program(gl, kMeshVertexShader, kDepthFragmentShader, "occluder depth"));
+  return depth_;
+}
+
+const ScenePass::Program& ScenePass::variant(const GlFunctions& gl, int shading, int color_source) {
+  const int key = shading * 4 + color_source;
+  auto it = variants_.find(key);
+  if (it != variants_.end()) return it->second;
+  const std::string fragment = mesh_fragment_shader(shading, color_source);
+  const GLuint id = build_program(gl, kMeshVertexShader, fragment.c_str(), "mesh");
+  return variants_.emplace(key, locate(gl, id)).first->second;
 }
 
 void ScenePass::destroy(const GlFunctions& gl) {
-  if (mesh_.id) gl.DeleteProgram(mesh_.id);
+  for (auto& [key, program] : variants_) gl.DeleteProgram(program.id);
+  variants_.clear();
   if (depth_.id) gl.DeleteProgram(depth_.id);
-  mesh_ = {};
   depth_ = {};
 }
 
@@ -97,8 +100,9 @@ void ScenePass::draw_occluder_depth(const GlFunctions& gl, const SceneCamera& ca
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
   gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-  gl.UseProgram(depth_.id);
-  set_transform(gl, depth_, camera, occluder.world_from_scan);
+  const Program& p = depth_program(gl);
+  gl.UseProgram(p.id);
+  set_transform(gl, p, camera, occluder.world_from_scan);
   occluder.mesh.draw(gl);
   gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
 }
@@ -107,29 +111,34 @@ void ScenePass::draw_objects(const GlFunctions& gl, const SceneCamera& camera,
                              const std::map<ObjectId, SceneObject>& objects, const Lighting& lighting) {
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
-  gl.UseProgram(mesh_.id);
   // The light is given in OpenCV camera axes; eye space is OpenGL's (y up, z backward).
   cv::Vec3d l = lighting.direction_in_camera;
   const double norm = cv::norm(l);
   l = norm > 0 ? l / norm : cv::Vec3d(0, 0, 1);
-  gl.Uniform3f(mesh_.light_direction, static_cast<float>(l[0]), static_cast<float>(-l[1]), static_cast<float>(-l[2]));
-  gl.Uniform1f(mesh_.ambient, static_cast<float>(lighting.ambient));
-  gl.Uniform1f(mesh_.diffuse, static_cast<float>(lighting.diffuse));
-  gl.Uniform1i(mesh_.texture, 0);
   gl.ActiveTexture(GL_TEXTURE0);
   for (const auto& [id, object] : objects) {
     if (!object.visible) continue;
     const Material& m = object.material;
-    set_transform(gl, mesh_, camera, object.world_from_model);
-    gl.Uniform1i(mesh_.shading, shading_code(m.shading));
-    gl.Uniform1i(mesh_.color_source, color_code(object.color_source));
-    gl.Uniform3f(mesh_.color, static_cast<float>(m.color[2] / 255.0), static_cast<float>(m.color[1] / 255.0),
+    const Program& p = variant(gl, shading_code(m.shading), color_code(object.color_source));
+    gl.UseProgram(p.id);
+    set_transform(gl, p, camera, object.world_from_model);
+    gl.Uniform3f(p.light_direction, static_cast<float>(l[0]), static_cast<float>(-l[1]), static_cast<float>(-l[2]));
+    gl.Uniform1f(p.ambient, static_cast<float>(lighting.ambient));
+    gl.Uniform1f(p.diffuse, static_cast<float>(lighting.diffuse));
+    gl.Uniform1i(p.texture, 0);
+    gl.Uniform3f(p.color, static_cast<float>(m.color[2] / 255.0), static_cast<float>(m.color[1] / 255.0),
                  static_cast<float>(m.color[0] / 255.0));
-    gl.Uniform1f(mesh_.specular, static_cast<float>(m.specular));
-    gl.Uniform1f(mesh_.shininess, static_cast<float>(m.shininess));
-    gl.Uniform1i(mesh_.two_sided, m.two_sided ? 1 : 0);
+    gl.Uniform1f(p.specular, static_cast<float>(m.specular));
+    gl.Uniform1f(p.shininess, static_cast<float>(m.shininess));
+    gl.Uniform1i(p.two_sided, m.two_sided ? 1 : 0);
     gl.BindTexture(GL_TEXTURE_2D, object.texture.texture);
+    if (m.cull_back_faces) {
+      gl.Enable(GL_CULL_FACE);
+      gl.CullFace(GL_BACK);
+      gl.FrontFace(GL_CCW);
+    }
     object.mesh.draw(gl);
+    gl.Disable(GL_CULL_FACE);
   }
 }
 
@@ -139,13 +148,11 @@ void ScenePass::draw_occluder_view(const GlFunctions& gl, const SceneCamera& cam
   gl.Enable(GL_DEPTH_TEST);
   // Same vertices, same transform: LEQUAL lets the surface pass against its own depth.
   gl.DepthFunc(GL_LEQUAL);
-  gl.UseProgram(mesh_.id);
-  set_transform(gl, mesh_, camera, occluder.world_from_scan);
-  gl.Uniform1i(mesh_.two_sided, 1);
   if (view == OccluderView::kWireframe) {
-    gl.Uniform1i(mesh_.shading, 0);
-    gl.Uniform1i(mesh_.color_source, 0);
-    gl.Uniform3f(mesh_.color, 0.1f, 1.0f, 0.3f);
+    const Program& p = variant(gl, 0, 0);
+    gl.UseProgram(p.id);
+    set_transform(gl, p, camera, occluder.world_from_scan);
+    gl.Uniform3f(p.color, 0.1f, 1.0f, 0.3f);
     // Lines are rasterised with other depths than the filled triangles they came from; pull them
     // forward so the scan's own depth does not hide half of its edges.
     gl.Enable(GL_POLYGON_OFFSET_LINE);
@@ -156,8 +163,10 @@ void ScenePass::draw_occluder_view(const GlFunctions& gl, const SceneCamera& cam
     gl.Disable(GL_POLYGON_OFFSET_LINE);
   } else {
     const double distance = cv::norm(occluder.centre_in_world - camera.camera_centre_in_world);
-    gl.Uniform1i(mesh_.shading, 3);
-    gl.Uniform2f(mesh_.depth_range, static_cast<float>(std::max(0.0, distance - occluder.radius)),
+    const Program& p = variant(gl, 3, 0);
+    gl.UseProgram(p.id);
+    set_transform(gl, p, camera, occluder.world_from_scan);
+    gl.Uniform2f(p.depth_range, static_cast<float>(std::max(0.0, distance - occluder.radius)),
                  static_cast<float>(distance + occluder.radius));
     occluder.mesh.draw(gl);
   }

@@ -37,7 +37,6 @@ struct SceneCamera {
 
 class ScenePass {
  public:
-  void create(const GlFunctions& gl);
   void destroy(const GlFunctions& gl);
   void draw_occluder_depth(const GlFunctions& gl, const SceneCamera& camera, const Occluder& occluder);
   void draw_objects(const GlFunctions& gl, const SceneCamera& camera, const std::map<ObjectId, SceneObject>& objects,
@@ -48,15 +47,18 @@ class ScenePass {
  private:
   struct Program {
     GLuint id = 0;
-    GLint model_view = -1, projection = -1, normal_matrix = -1, color_source = -1, color = -1, texture = -1,
-          shading = -1, light_direction = -1, ambient = -1, diffuse = -1, specular = -1, shininess = -1,
-          two_sided = -1, depth_range = -1;
+    GLint model_view = -1, projection = -1, normal_matrix = -1, color = -1, texture = -1, light_direction = -1,
+          ambient = -1, diffuse = -1, specular = -1, shininess = -1, two_sided = -1, depth_range = -1;
   };
   static Program locate(const GlFunctions& gl, GLuint id);
+  // The fragment shader variant for shading code 0..3 and colour code 0..2, built on first use.
+  const Program& variant(const GlFunctions& gl, int shading, int color_source);
+  const Program& depth_program(const GlFunctions& gl);
   void set_transform(const GlFunctions& gl, const Program& p, const SceneCamera& camera,
                      const cv::Matx44d& world_from_model);
 
-  Program mesh_, depth_;
+  std::map<int, Program> variants_;
+  Program depth_;
 };
 
 }  // namespace gridlight::detail

@@ -24,56 +24,58 @@ void main() {
 }
 )";
 
-const char* const kMeshFragmentShader = R"(#version 330 core
+// Compiled once per (SHADING, COLOR_SOURCE) pair, defined before this text: llvmpipe executes both
+// sides of a uniform branch (texture fetch included), so specialised variants run much faster.
+const char* const kMeshFragmentShaderBody = R"(
 in vec3 v_eye_position;
 in vec3 v_normal;
 in vec3 v_color;
 in vec2 v_uv;
-uniform int u_color_source;       // 0 uniform, 1 vertex, 2 texture
 uniform vec3 u_color;             // RGB 0..1
 uniform sampler2D u_texture;      // rows top-down, so OBJ's bottom-up v is flipped
-uniform int u_shading;            // 0 unlit, 1 Lambert, 2 Phong, 3 depth colour
 uniform vec3 u_light_direction;   // eye space, the direction light travels, unit length
 uniform float u_ambient;
 uniform float u_diffuse;
 uniform float u_specular;
 uniform float u_shininess;
 uniform bool u_two_sided;
-uniform vec2 u_depth_range;       // eye distances mapped to red .. blue for u_shading 3
+uniform vec2 u_depth_range;       // eye distances mapped to red .. blue for SHADING 3
 out vec4 o_color;
 
-vec3 depth_colour(float t) {
-  // Red (near) through yellow, green, cyan to blue (far): easy to read on any background.
-  t = clamp(t, 0.0, 1.0);
-  return clamp(vec3(1.5 - abs(4.0 * t), 1.5 - abs(4.0 * t - 2.0), 1.5 - abs(4.0 * t - 4.0)), 0.0, 1.0);
-}
-
+// SHADING: 0 unlit, 1 Lambert, 2 Phong, 3 colour by depth. COLOR_SOURCE: 0 uniform, 1 vertex,
+// 2 texture.
 void main() {
-  if (u_shading == 3) {
-    float d = -v_eye_position.z;
-    o_color = vec4(depth_colour((d - u_depth_range.x) / max(u_depth_range.y - u_depth_range.x, 1e-9)), 1.0);
-    return;
-  }
+#if SHADING == 3
+  // Red (near) through yellow, green, cyan to blue (far): easy to read on any background.
+  float t = clamp((-v_eye_position.z - u_depth_range.x) / max(u_depth_range.y - u_depth_range.x, 1e-9), 0.0, 1.0);
+  o_color = vec4(clamp(vec3(1.5 - abs(4.0 * t), 1.5 - abs(4.0 * t - 2.0), 1.5 - abs(4.0 * t - 4.0)), 0.0, 1.0), 1.0);
+#else
+#if COLOR_SOURCE == 1
+  vec3 base = v_color;
+#elif COLOR_SOURCE == 2
+  vec3 base = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+#else
   vec3 base = u_color;
-  if (u_color_source == 1) base = v_color;
-  else if (u_color_source == 2) base = texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y)).rgb;
+#endif
+#if SHADING == 0
   vec3 rgb = base;
-  if (u_shading != 0) {
-    vec3 n = v_normal;
-    float len = length(n);
-    // Degenerate normals (zero-area triangles) would give NaN; treat them as facing the camera.
-    n = len > 1e-12 ? n / len : vec3(0.0, 0.0, 1.0);
-    if (u_two_sided && !gl_FrontFacing) n = -n;
-    vec3 l = -u_light_direction;
-    float lambert = max(dot(n, l), 0.0);
-    rgb = base * (u_ambient + u_diffuse * lambert);
-    if (u_shading == 2 && lambert > 0.0) {
-      vec3 v = normalize(-v_eye_position);
-      vec3 r = reflect(-l, n);
-      rgb += vec3(u_specular * pow(max(dot(r, v), 0.0), u_shininess));
-    }
-  }
+#else
+  vec3 n = v_normal;
+  float len = length(n);
+  // Degenerate normals (zero-area triangles) would give NaN; treat them as facing the camera.
+  n = len > 1e-12 ? n / len : vec3(0.0, 0.0, 1.0);
+  if (u_two_sided && !gl_FrontFacing) n = -n;
+  vec3 l = -u_light_direction;
+  float lambert = max(dot(n, l), 0.0);
+  vec3 rgb = base * (u_ambient + u_diffuse * lambert);
+#if SHADING == 2
+  vec3 v = normalize(-v_eye_position);
+  vec3 r = reflect(-l, n);
+  rgb += vec3(lambert > 0.0 ? u_specular * pow(max(dot(r, v), 0.0), u_shininess) : 0.0);
+#endif
+#endif
   o_color = vec4(clamp(rgb, 0.0, 1.0), 1.0);
+#endif
 }
 )";
 
@@ -88,6 +90,23 @@ void main() {
   vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);
   gl_Position = vec4(p, 0.0, 1.0);
 }
+)";
+
+const char* const kImageCopyVertexShader = R"(#version 330 core
+out vec2 v_uv;
+void main() {
+  vec2 p = vec2(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0);
+  // Image rows are top-down in the texture, window rows bottom-up: flip v.
+  v_uv = vec2(0.5 * p.x + 0.5, 0.5 - 0.5 * p.y);
+  gl_Position = vec4(p, 0.0, 1.0);
+}
+)";
+
+const char* const kImageCopyFragmentShader = R"(#version 330 core
+in vec2 v_uv;
+uniform sampler2D u_image;
+out vec4 o_color;
+void main() { o_color = texture(u_image, v_uv); }
 )";
 
 const char* const kImageFragmentShader = R"(#version 330 core
@@ -117,5 +136,10 @@ void main() {
   o_color = texture(u_image, uv);
 }
 )";
+
+std::string mesh_fragment_shader(int shading, int color_source) {
+  return "#version 330 core\n#define SHADING " + std::to_string(shading) + "\n#define COLOR_SOURCE " +
+         std::to_string(color_source) + "\n" + kMeshFragmentShaderBody;
+}
 
 }  // namespace gridlight::detail

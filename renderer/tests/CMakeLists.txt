@@ -1,3 +1,10 @@
-add_executable(renderer_smoke_probe smoke_probe.cpp)
-target_link_libraries(renderer_smoke_probe PRIVATE gridlight_renderer opencv_imgcodecs)
-target_compile_definitions(renderer_smoke_probe PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
+# Renderer tests run on whatever GL the machine has (llvmpipe through EGL or OSMesa on CI).
+add_library(gridlight_renderer_test_support STATIC test_support.cpp)
+target_link_libraries(gridlight_renderer_test_support PUBLIC gridlight_renderer opencv_imgproc)
+target_compile_definitions(gridlight_renderer_test_support PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
+gridlight_set_warnings(gridlight_renderer_test_support)
+
+gridlight_add_test(renderer_geometry_test
+  SOURCES geometry_test.cpp
+  LINKS gridlight_renderer_test_support opencv_calib3d
+  TIMEOUT 120)

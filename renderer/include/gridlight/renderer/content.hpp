@@ -31,7 +31,17 @@ struct Material {
   cv::Mat texture;                  // CV_8UC3 BGR or CV_8UC4 BGRA; overrides the mesh's texture_path
   double specular = 0.4;            // Phong highlight strength, 0..1
   double shininess = 32.0;          // Phong exponent, > 0
-  bool two_sided = true;            // light back faces too (scans often have mixed winding)
+  // Skip triangles seen from behind (TriangleMesh winding: counter-clockwise seen from outside).
+  // Right for closed models and half the rasteriser work; turn off for open or badly wound
+  // meshes (single-sided scans, planes seen from both sides).
+  bool cull_back_faces = true;
+  bool two_sided = true;            // with culling off: light back faces as seen from their side
+
+  // Shorthands: a uniform colour (BGR) with the given shading; kAuto colour source, so a mesh's own
+  // vertex colours or texture still win when it has them.
+  static Material unlit(cv::Scalar bgr = cv::Scalar(255, 255, 255));
+  static Material lambert(cv::Scalar bgr = cv::Scalar(200, 200, 200));
+  static Material phong(cv::Scalar bgr = cv::Scalar(200, 200, 200));
 
   // Throws InvalidArgument naming the field out of range.
   void check() const;

@@ -67,6 +67,11 @@ struct RendererOptions {
   cv::Scalar clear_color{0, 0, 0};  // BGR 0..255: shown where there is no background image
   Lighting lighting;
   GlBackend backend = GlBackend::kAuto;
+  // On a CPU rasteriser (llvmpipe), raise glibc's malloc trim and mmap thresholds (mallopt,
+  // process-wide, once) so llvmpipe's per-frame scratch memory stays mapped instead of being
+  // page-faulted in again every frame: 4-5x faster frames here. Freed heap memory up to 64 MB is
+  // then kept by the process. No effect on GPU drivers or without glibc.
+  bool tune_malloc_for_software_gl = true;
 
   // Throws InvalidArgument naming the bad field (sizes up to 16384 per side; the driver's own
   // limit is checked when the renderer opens).
