@@ -6,10 +6,11 @@ gridlight_add_library(gridlight_procam_calibration
     src/procam_observation.cpp
     src/board_plane.cpp
     src/procam_solver.cpp
+    src/bundle_adjustment.cpp
     src/procam_calibration.cpp
     src/procam_folder.cpp
   PUBLIC_LINKS gridlight_calibration gridlight_structured_light gridlight_core opencv_core
-  PRIVATE_LINKS opencv_calib3d opencv_imgproc opencv_imgcodecs)
+  PRIVATE_LINKS Eigen3::Eigen opencv_calib3d opencv_imgproc opencv_imgcodecs)
 
 # Measures every bar of issue 9 on rig-a against its reference calibration.
 add_executable(gridlight_procam_evaluate tools/procam_evaluate.cpp)

@@ -47,6 +47,7 @@ void ProcamCalibrationOptions::check() const {
   positive(homography_threshold_px, "homography_threshold_px");
   positive(outlier_mad_factor, "outlier_mad_factor");
   positive(min_outlier_px, "min_outlier_px");
+  positive(board_point_sigma, "board_point_sigma");
   if (white_window_px < 0 || white_window_px > 20) throw InvalidArgument("white_window_px: must be 0..20");
   if (!(min_white_fraction >= 0.0 && min_white_fraction < 1.0)) {
     throw InvalidArgument("min_white_fraction: must be in [0, 1)");

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "board_plane.hpp"
+#include "bundle_adjustment.hpp"
 #include "gridlight/calibration/procam_calibration.hpp"
 #include "gridlight/core/error.hpp"
 #include "robust_stats.hpp"
@@ -227,15 +228,33 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
     result.outliers_removed += removed;
     result.stereo_rms_px = stereo_refine(views, rig, options, per_view);
   }
+  result.planar_stereo_rms_px = result.stereo_rms_px;
   timer.lap(result.timings, "stereo");
+
+  // Final joint refinement: the same model, plus (optionally) board points free to leave the
+  // ideal plane under a prior, as a bent board needs.
+  std::vector<procam::BundleView> bundle;
+  for (WorkingView& v : views) {
+    v.cam_from_board = procam::refine_board_pose(rig, v.cam_from_board, v.board, v.cam, v.prj);
+    bundle.push_back({v.cam_from_board, v.board, v.cam, v.prj});
+  }
+  procam::BundleOptions bundle_options;
+  bundle_options.refine_points = options.refine_board_points;
+  bundle_options.point_sigma = options.board_point_sigma;
+  bundle_options.distortion_coefficients = options.distortion_coefficients;
+  const procam::BundleResult adjusted = procam::bundle_adjust(rig, bundle, bundle_options);
+  result.stereo_rms_px = adjusted.stereo_rms_px;
+  result.board_point_shift_rms = adjusted.point_shift_rms;
+  timer.lap(result.timings, "bundle adjustment");
 
   std::vector<double> all_cam, all_prj, all_board;
   for (size_t k = 0; k < views.size(); ++k) {
     WorkingView& v = views[k];
-    v.cam_from_board = procam::refine_board_pose(rig, v.cam_from_board, v.board, v.cam, v.prj);
+    v.cam_from_board = bundle[k].cam_from_board;
+    v.board = bundle[k].board;
     const procam::DeviceErrors e = procam::reprojection_errors(rig, v.cam_from_board, v.board, v.cam, v.prj);
-    v.errors.camera_rms_px = per_view.at<double>(static_cast<int>(k), 0);
-    v.errors.projector_rms_px = per_view.at<double>(static_cast<int>(k), 1);
+    v.errors.camera_rms_px = rms(e.camera);
+    v.errors.projector_rms_px = rms(e.projector);
     v.errors.stereo_rms_px = std::sqrt(0.5 * (v.errors.camera_rms_px * v.errors.camera_rms_px +
                                               v.errors.projector_rms_px * v.errors.projector_rms_px));
     v.errors.nodes_used = static_cast<int>(v.board.size());
@@ -258,9 +277,9 @@ std::string ProcamCalibration::summary() const {
   char text[256];
   std::snprintf(text, sizeof(text),
                 "%zu views (%zu skipped), %d nodes (%d outliers removed), RMS board %.3f px, camera %.3f px, "
-                "projector %.3f px, stereo %.3f px",
+                "projector %.3f px, stereo %.3f px (planar board %.3f px)",
                 views.size(), skipped.size(), nodes_used, outliers_removed, board_rms_px, camera_rms_px,
-                projector_rms_px, stereo_rms_px);
+                projector_rms_px, stereo_rms_px, planar_stereo_rms_px);
   return text;
 }
 

@@ -23,6 +23,10 @@
 //                from both intrinsics, refining all of them and the extrinsics together; nodes
 //                whose reprojection error is an outlier (median + k * MAD, in either device) are
 //                dropped and the refinement repeated.
+//  7. bundle     A bundle adjustment of everything above plus every board point, each held near
+//                where it was lifted by a prior (a real board is not flat to the millimetre; the
+//                reference tool does the same). With refine_board_points off, it only polishes
+//                the planar solution.
 // Pixels are 0-based (OpenCV) throughout; save_rig converts for the ProCamCalib format.
 
 #include <opencv2/core.hpp>
@@ -72,6 +76,11 @@ struct ProcamCalibrationOptions {
   double outlier_mad_factor = 3.0;
   double min_outlier_px = 0.5;
   int outlier_rounds = 3;
+  // Stage 7 (bundle adjustment): each board point may leave the plane it was lifted onto, held by
+  // a Gaussian prior of board_point_sigma (rig units): real boards are not flat to a millimetre.
+  // false keeps the board strictly planar.
+  bool refine_board_points = true;
+  double board_point_sigma = 1.0;
   // A view needs this many nodes left after filtering to join the projector and stereo stages.
   int min_nodes_per_view = 15;
   // Fewer usable views than this is an error (3 is the least that fixes a pinhole from planes).
@@ -132,7 +141,9 @@ struct ProcamCalibration {
   double board_rms_px = 0.0;      // over all corners of the used views
   double camera_rms_px = 0.0;     // over all nodes used
   double projector_rms_px = 0.0;
-  double stereo_rms_px = 0.0;     // cv::stereoCalibrate's combined RMS
+  double stereo_rms_px = 0.0;     // both devices, after the bundle adjustment
+  double planar_stereo_rms_px = 0.0;  // both devices, strictly planar board (cv::stereoCalibrate)
+  double board_point_shift_rms = 0.0;  // how far the bundle adjustment moved the board points
   int nodes_used = 0;
   int outliers_removed = 0;
   StageTimings timings;

@@ -1,0 +1,288 @@
+#include "bundle_adjustment.hpp"
+
+#include <Eigen/Dense>
+
+#include <cmath>
+
+namespace gridlight::procam {
+namespace {
+
+// Parameters that every residual may depend on: both devices' intrinsics and prj_from_cam.
+// Layout: [camera fx fy cx cy d...][projector fx fy cx cy d...][rvec t], then 6 per view.
+struct Layout {
+  int distortion = 4;
+  int views = 0;
+  int intrinsics() const { return 4 + distortion; }
+  int shared() const { return 2 * intrinsics() + 6; }
+  int view_offset(int v) const { return shared() + 6 * v; }
+  int globals() const { return shared() + 6 * views; }
+  // Columns of the global parameters a residual of view v depends on, compact order.
+  int compact() const { return shared() + 6; }
+  int compact_to_global(int v, int c) const { return c < shared() ? c : view_offset(v) + (c - shared()); }
+};
+
+void put_intrinsics(const CameraIntrinsics& d, int nd, double* x) {
+  x[0] = d.fx, x[1] = d.fy, x[2] = d.cx, x[3] = d.cy;
+  for (int k = 0; k < nd; ++k) x[4 + k] = k < static_cast<int>(d.distortion.size()) ? d.distortion[static_cast<size_t>(k)] : 0.0;
+}
+
+void get_intrinsics(const double* x, int nd, CameraIntrinsics& d) {
+  d.fx = x[0], d.fy = x[1], d.cx = x[2], d.cy = x[3];
+  if (static_cast<int>(d.distortion.size()) < nd) d.distortion.resize(static_cast<size_t>(nd), 0.0);
+  for (int k = 0; k < nd; ++k) d.distortion[static_cast<size_t>(k)] = x[4 + k];
+}
+
+RigidTransform pose_at(const double* x) {
+  return RigidTransform::from_rodrigues(cv::Vec3d(x[0], x[1], x[2]), cv::Vec3d(x[3], x[4], x[5]));
+}
+
+void put_pose(const RigidTransform& T, double* x) {
+  const cv::Vec3d r = T.rodrigues();
+  for (int k = 0; k < 3; ++k) x[k] = r[k], x[3 + k] = T.t[k];
+}
+
+// Step sizes of the numerical derivatives, per kind of parameter.
+double step_for(const Layout& L, int global_index) {
+  auto in_block = [&](int base, int i) {
+    const int k = i - base;
+    if (k < 2) return 1e-3;                 // focal lengths, pixels
+    if (k < 4) return 1e-3;                 // principal point, pixels
+    return 1e-7;                            // distortion coefficients
+  };
+  if (global_index < L.intrinsics()) return in_block(0, global_index);
+  if (global_index < 2 * L.intrinsics()) return in_block(L.intrinsics(), global_index);
+  const int k = (global_index - 2 * L.intrinsics()) % 6;
+  return k < 3 ? 1e-8 : 1e-6;  // rotation (radians), translation (rig units)
+}
+
+class Problem {
+ public:
+  Problem(const RigCalibration& rig, const std::vector<BundleView>& views, const BundleOptions& options)
+      : rig_(rig), options_(options) {
+    L_.distortion = options.distortion_coefficients;
+    L_.views = static_cast<int>(views.size());
+    for (const BundleView& v : views) {
+      for (size_t i = 0; i < v.board.size(); ++i) {
+        view_of_.push_back(static_cast<int>(&v - views.data()));
+        base_.emplace_back(v.board[i].x, v.board[i].y, v.board[i].z);
+        cam_obs_.emplace_back(v.cam[i].x, v.cam[i].y);
+        prj_obs_.emplace_back(v.prj[i].x, v.prj[i].y);
+      }
+    }
+    x_.assign(static_cast<size_t>(L_.globals()), 0.0);
+    put_intrinsics(rig.camera, L_.distortion, &x_[0]);
+    put_intrinsics(rig.projector, L_.distortion, &x_[static_cast<size_t>(L_.intrinsics())]);
+    put_pose(rig.prj_from_cam, &x_[static_cast<size_t>(2 * L_.intrinsics())]);
+    for (int v = 0; v < L_.views; ++v) put_pose(views[static_cast<size_t>(v)].cam_from_board, &x_[static_cast<size_t>(L_.view_offset(v))]);
+    offsets_.assign(base_.size(), cv::Vec3d(0, 0, 0));
+  }
+
+  int points() const { return static_cast<int>(base_.size()); }
+
+  // 4 reprojection residuals per point (camera x y, projector x y) for parameters x, offsets o.
+  void residuals(const std::vector<double>& x, const std::vector<cv::Vec3d>& o, std::vector<double>& r) const {
+    CameraIntrinsics cam = rig_.camera, prj = rig_.projector;
+    get_intrinsics(&x[0], L_.distortion, cam);
+    get_intrinsics(&x[static_cast<size_t>(L_.intrinsics())], L_.distortion, prj);
+    const RigidTransform prj_from_cam = pose_at(&x[static_cast<size_t>(2 * L_.intrinsics())]);
+    std::vector<RigidTransform> poses;
+    for (int v = 0; v < L_.views; ++v) poses.push_back(pose_at(&x[static_cast<size_t>(L_.view_offset(v))]));
+    r.resize(4 * base_.size());
+    for (size_t i = 0; i < base_.size(); ++i) {
+      const cv::Vec3d pc = poses[static_cast<size_t>(view_of_[i])].apply(base_[i] + o[i]);
+      const cv::Point2d c = project_point(cam, pc);
+      const cv::Point2d p = project_point(prj, prj_from_cam.apply(pc));
+      r[4 * i + 0] = c.x - cam_obs_[i].x;
+      r[4 * i + 1] = c.y - cam_obs_[i].y;
+      r[4 * i + 2] = p.x - prj_obs_[i].x;
+      r[4 * i + 3] = p.y - prj_obs_[i].y;
+    }
+  }
+
+  double cost(const std::vector<double>& r, const std::vector<cv::Vec3d>& o) const {
+    double c = 0.0;
+    for (double v : r) c += v * v;
+    if (options_.refine_points) {
+      const double w = 1.0 / (options_.point_sigma * options_.point_sigma);
+      for (const cv::Vec3d& d : o) c += w * d.dot(d);
+    }
+    return c;
+  }
+
+  BundleResult solve(RigCalibration& rig, std::vector<BundleView>& views) {
+    const int n = points(), nc = L_.compact();
+    std::vector<double> r, rk;
+    residuals(x_, offsets_, r);
+    double current = cost(r, offsets_);
+    double lambda = 1e-4;
+    const double prior_w = options_.refine_points ? 1.0 / (options_.point_sigma * options_.point_sigma) : 0.0;
+    BundleResult result;
+    std::vector<Eigen::Matrix<double, 4, Eigen::Dynamic>> Jg(static_cast<size_t>(n));
+    std::vector<Eigen::Matrix<double, 4, 3>> Jp(static_cast<size_t>(n));
+    for (int iter = 0; iter < options_.max_iterations; ++iter) {
+      result.iterations = iter + 1;
+      for (auto& J : Jg) J.setZero(4, nc);
+      // Shared parameters: one full evaluation per parameter.
+      for (int k = 0; k < L_.shared(); ++k) {
+        std::vector<double> x = x_;
+        const double h = step_for(L_, k);
+        x[static_cast<size_t>(k)] += h;
+        residuals(x, offsets_, rk);
+        for (int i = 0; i < n; ++i)
+          for (int j = 0; j < 4; ++j) Jg[static_cast<size_t>(i)](j, k) = (rk[4 * i + j] - r[4 * i + j]) / h;
+      }
+      // View poses: a residual depends on its own view's pose only, so perturbing parameter j of
+      // every view at once gives all views' columns j in one evaluation.
+      for (int j = 0; j < 6; ++j) {
+        std::vector<double> x = x_;
+        const double h = j < 3 ? 1e-8 : 1e-6;
+        for (int v = 0; v < L_.views; ++v) x[static_cast<size_t>(L_.view_offset(v) + j)] += h;
+        residuals(x, offsets_, rk);
+        for (int i = 0; i < n; ++i)
+          for (int q = 0; q < 4; ++q) Jg[static_cast<size_t>(i)](q, L_.shared() + j) = (rk[4 * i + q] - r[4 * i + q]) / h;
+      }
+      // Points likewise: each residual depends on its own point only.
+      if (options_.refine_points) {
+        for (int c = 0; c < 3; ++c) {
+          std::vector<cv::Vec3d> o = offsets_;
+          const double h = 1e-6;
+          for (cv::Vec3d& d : o) d[c] += h;
+          residuals(x_, o, rk);
+          for (int i = 0; i < n; ++i)
+            for (int q = 0; q < 4; ++q) Jp[static_cast<size_t>(i)](q, c) = (rk[4 * i + q] - r[4 * i + q]) / h;
+        }
+      }
+      // Normal equations: A (globals), B_i (globals x point i), C_i (point i), gradients.
+      const int g = L_.globals();
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(g, g);
+      Eigen::VectorXd eg = Eigen::VectorXd::Zero(g);
+      std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3>> B(static_cast<size_t>(n));
+      std::vector<Eigen::Matrix3d> C(static_cast<size_t>(n));
+      std::vector<Eigen::Vector3d> ep(static_cast<size_t>(n));
+      std::vector<int> index(static_cast<size_t>(nc));
+      for (int i = 0; i < n; ++i) {
+        const int v = view_of_[static_cast<size_t>(i)];
+        for (int c = 0; c < nc; ++c) index[static_cast<size_t>(c)] = L_.compact_to_global(v, c);
+        const auto& J = Jg[static_cast<size_t>(i)];
+        const Eigen::Map<const Eigen::Vector4d> ri(&r[4 * static_cast<size_t>(i)]);
+        const Eigen::MatrixXd JtJ = J.transpose() * J;
+        const Eigen::VectorXd Jtr = J.transpose() * ri;
+        for (int a = 0; a < nc; ++a) {
+          eg(index[static_cast<size_t>(a)]) += Jtr(a);
+          for (int b = 0; b < nc; ++b) A(index[static_cast<size_t>(a)], index[static_cast<size_t>(b)]) += JtJ(a, b);
+        }
+        if (options_.refine_points) {
+          const Eigen::Vector3d o(offsets_[static_cast<size_t>(i)][0], offsets_[static_cast<size_t>(i)][1], offsets_[static_cast<size_t>(i)][2]);
+          B[static_cast<size_t>(i)] = J.transpose() * Jp[static_cast<size_t>(i)];
+          C[static_cast<size_t>(i)] = Jp[static_cast<size_t>(i)].transpose() * Jp[static_cast<size_t>(i)] + prior_w * Eigen::Matrix3d::Identity();
+          ep[static_cast<size_t>(i)] = Jp[static_cast<size_t>(i)].transpose() * ri + prior_w * o;
+        }
+      }
+      bool improved = false;
+      for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
+        Eigen::MatrixXd S = A;
+        S.diagonal() += lambda * A.diagonal();
+        Eigen::VectorXd rhs = -eg;
+        std::vector<Eigen::Matrix3d> Cinv(static_cast<size_t>(n));
+        if (options_.refine_points) {
+          for (int i = 0; i < n; ++i) {
+            Eigen::Matrix3d Ci = C[static_cast<size_t>(i)];
+            Ci.diagonal() += lambda * Ci.diagonal();
+            Cinv[static_cast<size_t>(i)] = Ci.inverse();
+            const int v = view_of_[static_cast<size_t>(i)];
+            for (int c = 0; c < nc; ++c) index[static_cast<size_t>(c)] = L_.compact_to_global(v, c);
+            const Eigen::MatrixXd BC = B[static_cast<size_t>(i)] * Cinv[static_cast<size_t>(i)];
+            const Eigen::MatrixXd BCB = BC * B[static_cast<size_t>(i)].transpose();
+            const Eigen::VectorXd BCe = BC * ep[static_cast<size_t>(i)];
+            for (int a = 0; a < nc; ++a) {
+              rhs(index[static_cast<size_t>(a)]) += BCe(a);
+              for (int b = 0; b < nc; ++b) S(index[static_cast<size_t>(a)], index[static_cast<size_t>(b)]) -= BCB(a, b);
+            }
+          }
+        }
+        const Eigen::VectorXd dg = S.ldlt().solve(rhs);
+        if (!dg.allFinite()) {
+          lambda *= 10.0;
+          continue;
+        }
+        std::vector<double> x = x_;
+        for (int k = 0; k < g; ++k) x[static_cast<size_t>(k)] += dg(k);
+        std::vector<cv::Vec3d> o = offsets_;
+        if (options_.refine_points) {
+          for (int i = 0; i < n; ++i) {
+            const int v = view_of_[static_cast<size_t>(i)];
+            Eigen::VectorXd dgi(nc);
+            for (int c = 0; c < nc; ++c) dgi(c) = dg(L_.compact_to_global(v, c));
+            const Eigen::Vector3d dp = Cinv[static_cast<size_t>(i)] * (-ep[static_cast<size_t>(i)] - B[static_cast<size_t>(i)].transpose() * dgi);
+            o[static_cast<size_t>(i)] += cv::Vec3d(dp(0), dp(1), dp(2));
+          }
+        }
+        residuals(x, o, rk);
+        const double c = cost(rk, o);
+        if (c < current) {
+          const bool converged = current - c < 1e-10 * current;
+          x_ = std::move(x), offsets_ = std::move(o), r = rk, current = c;
+          lambda = std::max(1e-12, lambda * 0.1);
+          improved = true;
+          if (converged) iter = options_.max_iterations;
+        } else {
+          lambda *= 10.0;
+        }
+      }
+      if (!improved) break;
+    }
+    // Write back.
+    get_intrinsics(&x_[0], L_.distortion, rig.camera);
+    get_intrinsics(&x_[static_cast<size_t>(L_.intrinsics())], L_.distortion, rig.projector);
+    rig.prj_from_cam = pose_at(&x_[static_cast<size_t>(2 * L_.intrinsics())]);
+    size_t i = 0;
+    double sc = 0.0, sp = 0.0, ss = 0.0;
+    for (int v = 0; v < L_.views; ++v) {
+      BundleView& view = views[static_cast<size_t>(v)];
+      view.cam_from_board = pose_at(&x_[static_cast<size_t>(L_.view_offset(v))]);
+      for (cv::Point3f& p : view.board) {
+        const cv::Vec3d q = base_[i] + offsets_[i];
+        p = cv::Point3f(static_cast<float>(q[0]), static_cast<float>(q[1]), static_cast<float>(q[2]));
+        ss += offsets_[i].dot(offsets_[i]);
+        sc += r[4 * i] * r[4 * i] + r[4 * i + 1] * r[4 * i + 1];
+        sp += r[4 * i + 2] * r[4 * i + 2] + r[4 * i + 3] * r[4 * i + 3];
+        ++i;
+      }
+    }
+    const double count = std::max<size_t>(1, base_.size());
+    result.camera_rms_px = std::sqrt(sc / count);
+    result.projector_rms_px = std::sqrt(sp / count);
+    result.stereo_rms_px = std::sqrt((sc + sp) / (2.0 * count));
+    result.point_shift_rms = std::sqrt(ss / count);
+    return result;
+  }
+
+ private:
+  const RigCalibration& rig_;
+  BundleOptions options_;
+  Layout L_;
+  std::vector<int> view_of_;
+  std::vector<cv::Vec3d> base_;
+  std::vector<cv::Point2d> cam_obs_, prj_obs_;
+  std::vector<double> x_;
+  std::vector<cv::Vec3d> offsets_;
+};
+
+}  // namespace
+
+cv::Point2d project_point(const CameraIntrinsics& d, const cv::Vec3d& p) {
+  const double x = p[0] / p[2], y = p[1] / p[2];
+  const double r2 = x * x + y * y;
+  const auto k = [&](size_t i) { return i < d.distortion.size() ? d.distortion[i] : 0.0; };
+  const double radial = 1.0 + r2 * (k(0) + r2 * (k(1) + r2 * k(4)));
+  const double xd = x * radial + 2.0 * k(2) * x * y + k(3) * (r2 + 2.0 * x * x);
+  const double yd = y * radial + k(2) * (r2 + 2.0 * y * y) + 2.0 * k(3) * x * y;
+  return {d.fx * xd + d.cx, d.fy * yd + d.cy};
+}
+
+BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, const BundleOptions& options) {
+  Problem problem(rig, views, options);
+  return problem.solve(rig, views);
+}
+
+}  // namespace gridlight::procam

@@ -1,0 +1,44 @@
+#pragma once
+// Joint refinement of both devices, the extrinsics, every board pose and (optionally) every board
+// point: a Levenberg-Marquardt bundle adjustment with the points eliminated by Schur complement.
+//
+// Why points: a real calibration board is not perfectly flat (a poster on foam board bends by a
+// millimetre or so), and a strictly planar model pushes that bending into the intrinsics. Each
+// board point may move away from where it was lifted, held there by a Gaussian prior of
+// `point_sigma` (rig units); this is the model of the reference tool's bundle adjustment
+// ("imperfect planar targets"), with a plain Gaussian prior instead of its vanishing one.
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+#include "gridlight/geometry/rig.hpp"
+
+namespace gridlight::procam {
+
+struct BundleView {
+  RigidTransform cam_from_board;
+  std::vector<cv::Point3f> board;  // adjusted in place when points are refined
+  std::vector<cv::Point2f> cam, prj;
+};
+
+struct BundleOptions {
+  bool refine_points = true;
+  double point_sigma = 1.0;  // prior on each point's move, rig units
+  int distortion_coefficients = 4;
+  int max_iterations = 60;
+};
+
+struct BundleResult {
+  double camera_rms_px = 0.0;
+  double projector_rms_px = 0.0;
+  double stereo_rms_px = 0.0;  // over both devices' residuals together
+  double point_shift_rms = 0.0;  // how far the points moved (rig units)
+  int iterations = 0;
+};
+
+BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, const BundleOptions& options);
+
+// Pinhole with OpenCV's k1 k2 p1 p2 [k3] distortion, for a point in the device frame.
+cv::Point2d project_point(const CameraIntrinsics& device, const cv::Vec3d& p);
+
+}  // namespace gridlight::procam
