@@ -1,0 +1,115 @@
+#pragma once
+// PoseEstimator: the pose of one frame against a SurfaceMap from its keypoints alone (no prior).
+//
+//  1. match     brute-force 2-NN (descriptor norm of the detector), Lowe ratio test (0.7, the
+//               thesis' choice), optionally restricted to keypoints of the same Laplacian sign
+//               (class_id, as SURF sets it); when two frame keypoints pick the same map point only
+//               the closer one is kept, since a map point can be seen once.
+//  2. ransac    cv::solvePnPRansac with a minimal solver (P3P/AP3P/EPnP) and a pixel threshold.
+//  3. refine    cv::solvePnPRefineLM on the inliers, then the inliers are recounted with the refined
+//               pose (threshold again) and refined once more; RMS is over the final inliers.
+//  4. verdict   a pose is only returned when every check holds: enough matches, enough inliers,
+//               enough of the matches are inliers, the RMS is low, all inliers lie in front of the
+//               camera and they are not bunched in a small patch of the image. Otherwise the result
+//               carries no pose and the first check that failed as its reason: a wrong pose is
+//               worse than none.
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include <optional>
+#include <vector>
+
+#include "gridlight/core/stage_timer.hpp"
+#include "gridlight/geometry/rigid_transform.hpp"
+#include "gridlight/tracking/surface_map.hpp"
+#include "gridlight/tracking/tracking_state.hpp"
+
+namespace gridlight {
+
+enum class MatcherKind { kBruteForce, kFlann };
+enum class MinimalSolver { kP3P, kAP3P, kEPnP };
+
+struct PoseEstimatorOptions {
+  MatcherKind matcher = MatcherKind::kBruteForce;
+  double ratio = 0.7;                 // Lowe ratio: best distance < ratio * second best
+  bool laplacian_sign_culling = true; // only match keypoints whose class_id agree (when both set)
+  MinimalSolver solver = MinimalSolver::kAP3P;
+  int ransac_iterations = 300;
+  double ransac_threshold_px = 3.0;
+  double ransac_confidence = 0.999;
+  int min_matches = 12;               // fewer -> kTooFewMatches
+  int min_inliers = 12;               // fewer -> kTooFewInliers
+  int good_inliers = 30;              // at least this many -> TRACKING, else LIMITED
+  double min_inlier_ratio = 0.15;     // inliers / matches below this -> kLowInlierRatio
+  double max_rms_px = 1.5;            // inlier RMS above this -> kHighReprojectionError
+  // The inliers' bounding box must be at least this fraction of the image's shorter side in both
+  // directions: a pose from a small patch is badly conditioned and is the usual false positive.
+  double min_spread_fraction = 0.08;
+
+  // Throws InvalidArgument naming the field.
+  void check() const;
+};
+
+// The outcome of one estimate. Matched pairs are kept so a frame-to-frame tracker can take over.
+struct PoseEstimate {
+  std::optional<RigidTransform> cam_from_world;
+  TrackingReason reason = TrackingReason::kNone;  // why there is no pose (kNone when there is one)
+  int keypoints = 0;
+  int matches = 0;
+  int inliers = 0;
+  double rms_px = 0.0;  // over the final inliers (also filled when the pose was refused)
+  // The final inliers: frame pixel and map point.
+  std::vector<cv::Point2f> inlier_pixels;
+  std::vector<cv::Point3f> inlier_points;
+  std::vector<int> inlier_map_indices;
+  StageTimings timings;  // "match", "pnp"
+};
+
+class PoseEstimator {
+ public:
+  // `norm` is the detector's defaultNorm() (NORM_L2 for SURF, NORM_HAMMING for ORB).
+  PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptions options = {});
+
+  // Pose of a frame from its keypoints and descriptors (as the detector gave them).
+  PoseEstimate estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const;
+
+  const PoseEstimatorOptions& options() const { return options_; }
+
+ private:
+  struct Match {
+    int frame = -1, map = -1;
+    float distance = 0;
+  };
+  std::vector<Match> match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const;
+
+  const SurfaceMap* map_;
+  int norm_;
+  PoseEstimatorOptions options_;
+  // Map descriptors split by Laplacian sign (index 0: class_id <= 0 ... see .cpp) with the map
+  // index of each row, so sign culling costs nothing and halves the matching work.
+  struct Partition {
+    cv::Mat descriptors;
+    std::vector<int> map_index;
+  };
+  std::vector<Partition> partitions_;
+  bool partitioned_ = false;
+};
+
+// Pose refinement and the checks above, shared with the frame-to-frame tracker: refines
+// `cam_from_world` on the pairs, keeps those within `threshold_px`, refines again. Returns the
+// final inlier indices into the inputs and their RMS.
+struct RefinedPose {
+  RigidTransform cam_from_world;
+  std::vector<int> inliers;
+  double rms_px = 0.0;
+};
+RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px);
+
+// The checks of step 4 on a refined pose (inliers only); kNone when the pose holds.
+TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& points,
+                       const std::vector<cv::Point2f>& pixels, int matches, const cv::Size& image_size,
+                       const PoseEstimatorOptions& options);
+
+}  // namespace gridlight

@@ -1,0 +1,84 @@
+#pragma once
+// Session: the tracking pipeline an app drives. Scan once, then push frames.
+//
+//   gridlight::Session session(rig, options, scanner);
+//   ScanResult scan = session.scan(pattern_frame, white_light_frame);  // builds the map
+//   for (;;) { FrameResult r = session.track(frame); if (r.has_pose()) draw(r.cam_from_world); }
+//
+// The scan turns the pattern frame into a ScanResult through the `Scanner` the session was given
+// (the structured-light scanner of sdk/structured_light; a test may pass one that returns the
+// virtual rig's ground-truth depth). The map is then built from the scan's depth map and the
+// reference frame, so the world frame is the camera frame at scan time.
+//
+// Errors: frames of a size or type other than the rig camera's -> InvalidArgument; track() before
+// a map exists -> InvalidState; a scan whose surface anchors too few keypoints -> InvalidArgument
+// (the session keeps its previous map, if any); a corrupt map file -> FileError.
+// Sessions share nothing: run one per thread.
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "gridlight/features/surf.hpp"
+#include "gridlight/geometry/rig.hpp"
+#include "gridlight/structured_light/scan_result.hpp"
+#include "gridlight/tracking/surface_map.hpp"
+#include "gridlight/tracking/tracker.hpp"
+
+namespace gridlight {
+
+struct SessionOptions {
+  SurfaceMapOptions map;
+  TrackerOptions tracker;
+  // Detector settings for the reference frame (the map) and for every tracked frame. They must
+  // describe alike; only the thresholds and the caps may differ.
+  SurfOptions map_features = default_map_features();
+  SurfOptions frame_features = default_frame_features();
+
+  static SurfOptions default_map_features();
+  static SurfOptions default_frame_features();
+  // Throws InvalidArgument naming the field.
+  void check() const;
+};
+
+// Pattern frame -> scan (nodes, mesh, depth). Throwing is allowed; an empty depth is refused.
+using Scanner = std::function<ScanResult(const cv::Mat& pattern_frame)>;
+
+class Session {
+ public:
+  // Throws InvalidArgument for a bad rig or options. Without a scanner, scan() throws
+  // NotImplemented (use set_map() with a loaded map, or build_map() with a scan made elsewhere).
+  Session(RigCalibration rig, SessionOptions options = {}, Scanner scanner = {});
+
+  // Scans `pattern_frame`, builds the map from the scan and `reference_frame` (same pose, pattern
+  // off) and resets tracking. Returns the scan.
+  ScanResult scan(const cv::Mat& pattern_frame, const cv::Mat& reference_frame);
+  // The map-building half of scan(), for a scan obtained another way.
+  void build_map(const ScanResult& scan, const cv::Mat& reference_frame);
+  // Tracks against an earlier map (e.g. load_surface_map()); its camera must be the rig's.
+  void set_map(SurfaceMap map);
+
+  FrameResult track(const cv::Mat& frame);
+  // Back to INITIALIZING against the same map.
+  void reset();
+
+  bool has_map() const { return tracker_ != nullptr; }
+  // Throws InvalidState when there is no map.
+  const SurfaceMap& map() const;
+  const SurfaceMapStats& map_stats() const { return map_stats_; }
+  const RigCalibration& rig() const { return rig_; }
+  const SessionOptions& options() const { return options_; }
+
+ private:
+  RigCalibration rig_;
+  SessionOptions options_;
+  Scanner scanner_;
+  SurfaceMapStats map_stats_;
+  std::unique_ptr<Tracker> tracker_;
+};
+
+}  // namespace gridlight

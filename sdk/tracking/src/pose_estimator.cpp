@@ -1,0 +1,225 @@
+#include "gridlight/tracking/pose_estimator.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/flann.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "gridlight/core/error.hpp"
+
+namespace gridlight {
+
+void PoseEstimatorOptions::check() const {
+  if (!(ratio > 0 && ratio <= 1)) throw InvalidArgument("pose: ratio must be in (0, 1]");
+  if (ransac_iterations < 1) throw InvalidArgument("pose: ransac_iterations must be >= 1");
+  if (!(ransac_threshold_px > 0)) throw InvalidArgument("pose: ransac_threshold_px must be > 0");
+  if (!(ransac_confidence > 0 && ransac_confidence < 1)) throw InvalidArgument("pose: ransac_confidence must be in (0, 1)");
+  if (min_matches < 4) throw InvalidArgument("pose: min_matches must be >= 4");
+  if (min_inliers < 4) throw InvalidArgument("pose: min_inliers must be >= 4");
+  if (good_inliers < min_inliers) throw InvalidArgument("pose: good_inliers must be >= min_inliers");
+  if (!(min_inlier_ratio >= 0 && min_inlier_ratio <= 1)) throw InvalidArgument("pose: min_inlier_ratio must be in [0, 1]");
+  if (!(max_rms_px > 0)) throw InvalidArgument("pose: max_rms_px must be > 0");
+  if (!(min_spread_fraction >= 0 && min_spread_fraction < 1)) {
+    throw InvalidArgument("pose: min_spread_fraction must be in [0, 1)");
+  }
+}
+
+namespace {
+
+cv::Mat K_of(const CameraIntrinsics& c) { return cv::Mat(c.K(), true); }
+
+int sign_bucket(const cv::KeyPoint& kp) { return kp.class_id > 0 ? 1 : 0; }
+
+int solver_flag(MinimalSolver s) {
+  switch (s) {
+    case MinimalSolver::kP3P: return cv::SOLVEPNP_P3P;
+    case MinimalSolver::kAP3P: return cv::SOLVEPNP_AP3P;
+    case MinimalSolver::kEPnP: return cv::SOLVEPNP_EPNP;
+  }
+  return cv::SOLVEPNP_AP3P;
+}
+
+std::vector<double> residuals(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                              const CameraIntrinsics& camera, const RigidTransform& pose) {
+  std::vector<cv::Point2f> projected;
+  const cv::Vec3d rvec = pose.rodrigues();
+  cv::projectPoints(points, rvec, pose.t, K_of(camera), camera.distortion_mat(), projected);
+  std::vector<double> r(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) r[i] = cv::norm(projected[i] - pixels[i]);
+  return r;
+}
+
+}  // namespace
+
+RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px) {
+  RefinedPose out;
+  out.cam_from_world = cam_from_world;
+  // Two rounds: the first refinement may pull in or push out points near the threshold.
+  for (int round = 0; round < 2; ++round) {
+    const std::vector<double> r = residuals(points, pixels, camera, out.cam_from_world);
+    std::vector<cv::Point3f> in_points;
+    std::vector<cv::Point2f> in_pixels;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (r[i] < threshold_px) {
+        in_points.push_back(points[i]);
+        in_pixels.push_back(pixels[i]);
+      }
+    }
+    if (in_points.size() < 4) break;
+    cv::Mat rvec(out.cam_from_world.rodrigues()), tvec(out.cam_from_world.t);
+    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvec, tvec);
+    out.cam_from_world = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
+  }
+  const std::vector<double> r = residuals(points, pixels, camera, out.cam_from_world);
+  double sum = 0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (r[i] < threshold_px) {
+      out.inliers.push_back(static_cast<int>(i));
+      sum += r[i] * r[i];
+    }
+  }
+  out.rms_px = out.inliers.empty() ? 0.0 : std::sqrt(sum / out.inliers.size());
+  return out;
+}
+
+TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& points,
+                       const std::vector<cv::Point2f>& pixels, int matches, const cv::Size& image_size,
+                       const PoseEstimatorOptions& o) {
+  const int n = static_cast<int>(pose.inliers.size());
+  if (n < o.min_inliers) return TrackingReason::kTooFewInliers;
+  if (matches > 0 && static_cast<double>(n) / matches < o.min_inlier_ratio) return TrackingReason::kLowInlierRatio;
+  if (pose.rms_px > o.max_rms_px) return TrackingReason::kHighReprojectionError;
+  float min_x = 1e30f, min_y = 1e30f, max_x = -1e30f, max_y = -1e30f;
+  for (int i : pose.inliers) {
+    const cv::Vec3d p = pose.cam_from_world.apply(cv::Vec3d(points[i].x, points[i].y, points[i].z));
+    if (!(p[2] > 0)) return TrackingReason::kImplausiblePose;
+    min_x = std::min(min_x, pixels[i].x), max_x = std::max(max_x, pixels[i].x);
+    min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
+  }
+  const double side = o.min_spread_fraction * std::min(image_size.width, image_size.height);
+  if (max_x - min_x < side || max_y - min_y < side) return TrackingReason::kImplausiblePose;
+  return TrackingReason::kNone;
+}
+
+PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptions options)
+    : map_(&map), norm_(norm), options_(options) {
+  options_.check();
+  map.check();
+  if (map.empty()) throw InvalidArgument("pose estimator: the map is empty");
+  partitions_.resize(options_.laplacian_sign_culling ? 2 : 1);
+  std::vector<std::vector<int>> rows(partitions_.size());
+  for (std::size_t i = 0; i < map.keypoints.size(); ++i) {
+    rows[options_.laplacian_sign_culling ? sign_bucket(map.keypoints[i]) : 0].push_back(static_cast<int>(i));
+  }
+  for (std::size_t p = 0; p < partitions_.size(); ++p) {
+    partitions_[p].map_index = rows[p];
+    partitions_[p].descriptors.create(static_cast<int>(rows[p].size()), map.descriptors.cols, map.descriptors.type());
+    for (std::size_t k = 0; k < rows[p].size(); ++k) {
+      map.descriptors.row(rows[p][k]).copyTo(partitions_[p].descriptors.row(static_cast<int>(k)));
+    }
+  }
+}
+
+std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::KeyPoint>& keypoints,
+                                                       const cv::Mat& descriptors) const {
+  std::vector<Match> out;
+  const std::size_t buckets = partitions_.size();
+  std::vector<std::vector<int>> query_rows(buckets);
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    query_rows[buckets == 2 ? sign_bucket(keypoints[i]) : 0].push_back(static_cast<int>(i));
+  }
+  for (std::size_t p = 0; p < buckets; ++p) {
+    const Partition& part = partitions_[p];
+    if (query_rows[p].empty() || part.descriptors.rows < 2) continue;
+    cv::Mat query(static_cast<int>(query_rows[p].size()), descriptors.cols, descriptors.type());
+    for (std::size_t k = 0; k < query_rows[p].size(); ++k) {
+      descriptors.row(query_rows[p][k]).copyTo(query.row(static_cast<int>(k)));
+    }
+    std::vector<std::vector<cv::DMatch>> knn;
+    if (options_.matcher == MatcherKind::kFlann) {
+      cv::Ptr<cv::flann::IndexParams> index =
+          norm_ == cv::NORM_HAMMING ? cv::Ptr<cv::flann::IndexParams>(cv::makePtr<cv::flann::LshIndexParams>(6, 12, 1))
+                                    : cv::Ptr<cv::flann::IndexParams>(cv::makePtr<cv::flann::KDTreeIndexParams>(4));
+      cv::FlannBasedMatcher matcher(index, cv::makePtr<cv::flann::SearchParams>(64));
+      matcher.knnMatch(query, part.descriptors, knn, 2);
+    } else {
+      cv::BFMatcher matcher(norm_);
+      matcher.knnMatch(query, part.descriptors, knn, 2);
+    }
+    for (const auto& m : knn) {
+      if (m.size() < 2 || !(m[0].distance < options_.ratio * m[1].distance)) continue;
+      out.push_back({query_rows[p][m[0].queryIdx], part.map_index[m[0].trainIdx], m[0].distance});
+    }
+  }
+  // A map point is seen at most once: keep the closest of the frame keypoints that chose it.
+  std::unordered_map<int, std::size_t> best;
+  std::vector<Match> unique;
+  for (const Match& m : out) {
+    auto it = best.find(m.map);
+    if (it == best.end()) {
+      best[m.map] = unique.size();
+      unique.push_back(m);
+    } else if (m.distance < unique[it->second].distance) {
+      unique[it->second] = m;
+    }
+  }
+  return unique;
+}
+
+PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const {
+  PoseEstimate est;
+  est.keypoints = static_cast<int>(keypoints.size());
+  if (!keypoints.empty() && (descriptors.rows != est.keypoints || descriptors.cols != map_->descriptors.cols ||
+                             descriptors.type() != map_->descriptors.type())) {
+    throw InvalidArgument("pose estimator: frame descriptors do not match the map's (size or type): "
+                          "was the map built by another detector?");
+  }
+  StageTimer timer;
+  const std::vector<Match> matches = keypoints.empty() ? std::vector<Match>{} : match(keypoints, descriptors);
+  timer.lap(est.timings, "match");
+  est.matches = static_cast<int>(matches.size());
+  if (est.matches < options_.min_matches) {
+    est.reason = TrackingReason::kTooFewMatches;
+    return est;
+  }
+  std::vector<cv::Point3f> points;
+  std::vector<cv::Point2f> pixels;
+  for (const Match& m : matches) {
+    points.push_back(map_->points[m.map]);
+    pixels.push_back(keypoints[m.frame].pt);
+  }
+  cv::Mat rvec, tvec, inliers;
+  bool found = false;
+  try {
+    found = cv::solvePnPRansac(points, pixels, K_of(map_->camera), map_->camera.distortion_mat(), rvec, tvec, false,
+                               options_.ransac_iterations, static_cast<float>(options_.ransac_threshold_px),
+                               options_.ransac_confidence, inliers, solver_flag(options_.solver));
+  } catch (const cv::Exception&) {
+    found = false;  // degenerate minimal sets can make the solvers throw; that is "no pose"
+  }
+  if (!found || inliers.rows < 4 || !cv::checkRange(rvec) || !cv::checkRange(tvec)) {
+    timer.lap(est.timings, "pnp");
+    est.reason = TrackingReason::kTooFewInliers;
+    est.inliers = inliers.rows;
+    return est;
+  }
+  const RigidTransform initial = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
+  const RefinedPose refined = refine_pose(points, pixels, map_->camera, initial, options_.ransac_threshold_px);
+  timer.lap(est.timings, "pnp");
+  est.inliers = static_cast<int>(refined.inliers.size());
+  est.rms_px = refined.rms_px;
+  est.reason = verdict(refined, points, pixels, est.matches, map_->camera.image_size, options_);
+  if (est.reason != TrackingReason::kNone) return est;
+  est.cam_from_world = refined.cam_from_world;
+  for (int i : refined.inliers) {
+    est.inlier_pixels.push_back(pixels[i]);
+    est.inlier_points.push_back(points[i]);
+    est.inlier_map_indices.push_back(matches[i].map);
+  }
+  return est;
+}
+
+}  // namespace gridlight

@@ -1,0 +1,89 @@
+#include "gridlight/tracking/session.hpp"
+
+#include "gridlight/core/error.hpp"
+
+namespace gridlight {
+
+SurfOptions SessionOptions::default_map_features() {
+  SurfOptions o;
+  o.hessian_threshold = 300;
+  o.max_keypoints = 2000;  // the map is built once: take all the anchors the surface offers
+  return o;
+}
+
+SurfOptions SessionOptions::default_frame_features() {
+  SurfOptions o;
+  o.hessian_threshold = 300;
+  o.max_keypoints = 600;  // the per-frame cap bounds detection and matching time
+  return o;
+}
+
+void SessionOptions::check() const {
+  map.check();
+  tracker.check();
+  map_features.check();
+  frame_features.check();
+  if (map_features.extended != frame_features.extended || map_features.upright != frame_features.upright) {
+    throw InvalidArgument("session: map and frame features must agree on extended and upright");
+  }
+}
+
+Session::Session(RigCalibration rig, SessionOptions options, Scanner scanner)
+    : rig_(std::move(rig)), options_(std::move(options)), scanner_(std::move(scanner)) {
+  rig_.check();
+  options_.check();
+}
+
+ScanResult Session::scan(const cv::Mat& pattern_frame, const cv::Mat& reference_frame) {
+  if (!scanner_) {
+    throw NotImplemented(
+        "Session::scan: no scanner. sdk/structured_light decodes grid nodes (GridDecoder) but has no 3D scanner "
+        "(ScanResult::depth) yet; give the Session a Scanner, or use build_map() / set_map()");
+  }
+  grey_frame(pattern_frame, rig_.camera.image_size, "scan pattern frame");
+  grey_frame(reference_frame, rig_.camera.image_size, "scan reference frame");
+  ScanResult result = scanner_(pattern_frame);
+  build_map(result, reference_frame);
+  return result;
+}
+
+void Session::build_map(const ScanResult& scan, const cv::Mat& reference_frame) {
+  cv::Ptr<Surf> map_detector = Surf::create(options_.map_features);
+  SurfaceMapStats stats;
+  SurfaceMap map = build_surface_map(reference_frame, scan, rig_.camera, *map_detector, options_.map, &stats, rig_.units);
+  set_map(std::move(map));
+  map_stats_ = stats;
+}
+
+void Session::set_map(SurfaceMap map) {
+  map.check();
+  if (map.camera.image_size != rig_.camera.image_size || map.camera.fx != rig_.camera.fx ||
+      map.camera.fy != rig_.camera.fy || map.camera.cx != rig_.camera.cx || map.camera.cy != rig_.camera.cy ||
+      map.camera.distortion != rig_.camera.distortion) {
+    throw InvalidArgument("session: the map was made with another camera than this rig's");
+  }
+  if (map.size() < static_cast<std::size_t>(options_.map.min_points)) {
+    throw InvalidArgument("session: the map has " + std::to_string(map.size()) + " points, need " +
+                          std::to_string(options_.map.min_points));
+  }
+  // Build the new tracker first: a map the tracker refuses leaves the old one in place.
+  auto tracker = std::make_unique<Tracker>(std::move(map), Surf::create(options_.frame_features), options_.tracker);
+  tracker_ = std::move(tracker);
+  map_stats_ = {};
+}
+
+FrameResult Session::track(const cv::Mat& frame) {
+  if (!tracker_) throw InvalidState("Session::track: no map yet: call scan() (or set_map()) first");
+  return tracker_->track(frame);
+}
+
+void Session::reset() {
+  if (tracker_) tracker_->reset();
+}
+
+const SurfaceMap& Session::map() const {
+  if (!tracker_) throw InvalidState("Session::map: no map yet");
+  return tracker_->map();
+}
+
+}  // namespace gridlight

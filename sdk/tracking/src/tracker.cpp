@@ -1,0 +1,208 @@
+#include "gridlight/tracking/tracker.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include <cmath>
+
+#include "gridlight/core/error.hpp"
+
+namespace gridlight {
+
+void KltOptions::check() const {
+  if (detection_interval < 1) throw InvalidArgument("klt: detection_interval must be >= 1");
+  if (!(min_inlier_fraction >= 0 && min_inlier_fraction <= 1)) {
+    throw InvalidArgument("klt: min_inlier_fraction must be in [0, 1]");
+  }
+  if (window_px < 5 || window_px % 2 == 0) throw InvalidArgument("klt: window_px must be odd and >= 5");
+  if (pyramid_levels < 0 || pyramid_levels > 6) throw InvalidArgument("klt: pyramid_levels must be in [0, 6]");
+  if (!(max_forward_backward_px > 0)) throw InvalidArgument("klt: max_forward_backward_px must be > 0");
+}
+
+void TrackerOptions::check() const {
+  frame_check.check();
+  pose.check();
+  klt.check();
+}
+
+const char* to_string(PoseSource source) {
+  switch (source) {
+    case PoseSource::kNone: return "none";
+    case PoseSource::kDetection: return "detection";
+    case PoseSource::kKlt: return "klt";
+  }
+  return "?";
+}
+
+cv::Mat grey_frame(const cv::Mat& frame, const cv::Size& size, const char* what) {
+  if (frame.empty()) throw InvalidArgument(std::string(what) + ": empty image");
+  if (frame.depth() != CV_8U || (frame.channels() != 1 && frame.channels() != 3 && frame.channels() != 4)) {
+    throw InvalidArgument(std::string(what) + ": must be 8-bit grey, BGR or BGRA (got type " +
+                          std::to_string(frame.type()) + ")");
+  }
+  if (frame.size() != size) {
+    throw InvalidArgument(std::string(what) + ": is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+                          ", the rig camera is " + std::to_string(size.width) + "x" + std::to_string(size.height));
+  }
+  if (frame.channels() == 1) return frame;
+  cv::Mat grey;
+  cv::cvtColor(frame, grey, frame.channels() == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+  return grey;
+}
+
+namespace {
+
+int detector_norm(const cv::Ptr<cv::Feature2D>& detector) {
+  if (!detector) throw InvalidArgument("tracker: no detector");
+  return detector->defaultNorm();
+}
+
+}  // namespace
+
+Tracker::Tracker(SurfaceMap map, cv::Ptr<cv::Feature2D> detector, TrackerOptions options)
+    : map_(std::move(map)),
+      detector_(std::move(detector)),
+      options_(options),
+      estimator_(map_, detector_norm(detector_), options.pose) {
+  options_.check();
+  if (!map_.detector.empty() && map_.detector != detector_->getDefaultName()) {
+    throw InvalidArgument("tracker: the map was built by " + map_.detector + ", frames would be described by " +
+                          detector_->getDefaultName());
+  }
+}
+
+void Tracker::reset() {
+  state_ = TrackingState::kInitializing;
+  frame_index_ = 0;
+  previous_pyramid_.clear();
+  previous_pixels_.clear();
+  previous_points_.clear();
+  previous_pose_.reset();
+  detection_inliers_ = 0;
+  frames_since_detection_ = 0;
+}
+
+FrameResult Tracker::track(const cv::Mat& frame) {
+  StageTimer total;
+  const cv::Mat grey = grey_frame(frame, map_.camera.image_size, "tracker frame");
+  FrameResult result;
+  StageTimer timer;
+  const FrameQuality quality = check_frame(grey, options_.frame_check);
+  const double check_ms = timer.lap();
+  if (quality.reason != TrackingReason::kNone) {
+    result.reason = quality.reason;
+    result.timings.add("check", check_ms);
+  } else {
+    const bool klt_allowed = options_.klt.enabled && !options_.independent && previous_pose_ &&
+                             frames_since_detection_ + 1 < options_.klt.detection_interval;
+    std::optional<FrameResult> klt = klt_allowed ? track_klt(grey) : std::nullopt;
+    result = klt ? *klt : track_detection(grey);
+    result.timings.stages.insert(result.timings.stages.begin(), {"check", check_ms});
+  }
+  result.frame_index = frame_index_++;
+  if (result.has_pose()) {
+    result.state = result.inliers >= options_.pose.good_inliers ? TrackingState::kTracking : TrackingState::kLimited;
+    if (result.state == TrackingState::kLimited) result.reason = TrackingReason::kFewInliers;
+  } else {
+    // INITIALIZING until the first pose: "lost" would claim we had it.
+    result.state = state_ == TrackingState::kInitializing ? TrackingState::kInitializing : TrackingState::kLost;
+    previous_pose_.reset();
+    previous_pyramid_.clear();
+  }
+  state_ = result.state;
+  result.timings.add("total", total.lap());
+  return result;
+}
+
+FrameResult Tracker::track_detection(const cv::Mat& grey) {
+  FrameResult r;
+  StageTimer timer;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  detector_->detectAndCompute(grey, cv::noArray(), keypoints, descriptors);
+  timer.lap(r.timings, "detect");
+  r.keypoints = static_cast<int>(keypoints.size());
+  if (r.keypoints < options_.pose.min_matches) {
+    r.reason = TrackingReason::kTooFewFeatures;
+    return r;
+  }
+  PoseEstimate est = estimator_.estimate(keypoints, descriptors);
+  for (const auto& s : est.timings.stages) r.timings.add(s.stage, s.milliseconds);
+  r.matches = est.matches;
+  r.inliers = est.inliers;
+  r.rms_px = est.rms_px;
+  r.reason = est.reason;
+  if (est.cam_from_world) {
+    r.cam_from_world = est.cam_from_world;
+    r.source = PoseSource::kDetection;
+    detection_inliers_ = est.inliers;
+    frames_since_detection_ = 0;
+    if (options_.klt.enabled && !options_.independent) finish(r, grey, est.inlier_pixels, est.inlier_points);
+  }
+  return r;
+}
+
+std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
+  FrameResult r;
+  StageTimer timer;
+  std::vector<cv::Mat> pyramid;
+  const cv::Size window(options_.klt.window_px, options_.klt.window_px);
+  cv::buildOpticalFlowPyramid(grey, pyramid, window, options_.klt.pyramid_levels);
+  std::vector<cv::Point2f> next, back;
+  std::vector<uchar> status, status_back;
+  std::vector<float> error;
+  // Predict with the last pose: no motion model, so the prior is simply where the points were.
+  cv::calcOpticalFlowPyrLK(previous_pyramid_, pyramid, previous_pixels_, next, status, error, window,
+                           options_.klt.pyramid_levels);
+  back = previous_pixels_;
+  cv::calcOpticalFlowPyrLK(pyramid, previous_pyramid_, next, back, status_back, error, window,
+                           options_.klt.pyramid_levels, {}, cv::OPTFLOW_USE_INITIAL_FLOW);
+  std::vector<cv::Point2f> pixels;
+  std::vector<cv::Point3f> points;
+  const cv::Rect image(0, 0, grey.cols, grey.rows);
+  for (std::size_t i = 0; i < next.size(); ++i) {
+    if (!status[i] || !status_back[i] || !image.contains(next[i])) continue;
+    if (cv::norm(back[i] - previous_pixels_[i]) > options_.klt.max_forward_backward_px) continue;
+    pixels.push_back(next[i]);
+    points.push_back(previous_points_[i]);
+  }
+  timer.lap(r.timings, "klt");
+  r.matches = static_cast<int>(pixels.size());
+  const double needed = options_.klt.min_inlier_fraction * detection_inliers_;
+  if (r.matches < options_.pose.min_inliers || r.matches < needed) return std::nullopt;
+  const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, options_.pose.ransac_threshold_px);
+  timer.lap(r.timings, "pnp");
+  if (verdict(refined, points, pixels, r.matches, grey.size(), options_.pose) != TrackingReason::kNone ||
+      refined.inliers.size() < needed) {
+    return std::nullopt;  // not a failure of the frame: detect instead
+  }
+  r.inliers = static_cast<int>(refined.inliers.size());
+  r.rms_px = refined.rms_px;
+  r.cam_from_world = refined.cam_from_world;
+  r.source = PoseSource::kKlt;
+  ++frames_since_detection_;
+  std::vector<cv::Point2f> in_pixels;
+  std::vector<cv::Point3f> in_points;
+  for (int i : refined.inliers) {
+    in_pixels.push_back(pixels[i]);
+    in_points.push_back(points[i]);
+  }
+  previous_pose_ = r.cam_from_world;
+  previous_pixels_ = std::move(in_pixels);
+  previous_points_ = std::move(in_points);
+  previous_pyramid_ = std::move(pyramid);
+  return r;
+}
+
+void Tracker::finish(FrameResult& result, const cv::Mat& grey, const std::vector<cv::Point2f>& pixels,
+                     const std::vector<cv::Point3f>& points) {
+  StageTimer timer;
+  previous_pose_ = result.cam_from_world;
+  previous_pixels_ = pixels;
+  previous_points_ = points;
+  const cv::Size window(options_.klt.window_px, options_.klt.window_px);
+  cv::buildOpticalFlowPyramid(grey, previous_pyramid_, window, options_.klt.pyramid_levels);
+  timer.lap(result.timings, "klt");
+}
+
+}  // namespace gridlight

@@ -1,0 +1,220 @@
+// Session and Tracker behaviour on the virtual rig: errors, states and reasons, map files,
+// independent mode. The accuracy bars on whole sequences are in sequence_test.cpp.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <filesystem>
+
+#include "gridlight/core/error.hpp"
+#include "gridlight/tracking/session.hpp"
+#include "synthetic_sequences.hpp"
+
+namespace gridlight {
+namespace {
+
+using tracking_testing::SequenceKind;
+using tracking_testing::SyntheticWorld;
+
+const SyntheticWorld& world() {
+  static const SyntheticWorld w(GRIDLIGHT_DATA_DIR, 1);
+  return w;
+}
+const sim::RenderedFrame& reference() {
+  static const sim::RenderedFrame r = world().reference();
+  return r;
+}
+Scanner truth_scanner() {
+  return [](const cv::Mat&) { return world().ground_truth_scan(); };
+}
+
+double rotation_error_deg(const RigidTransform& a, const RigidTransform& b) {
+  return rotation_angle_between(a.R, b.R) * 180.0 / CV_PI;
+}
+
+TEST(Session, TrackBeforeScanIsAnInvalidState) {
+  Session s(world().rig(), {}, truth_scanner());
+  EXPECT_FALSE(s.has_map());
+  EXPECT_THROW(s.track(reference().image), InvalidState);
+  EXPECT_THROW(s.map(), InvalidState);
+}
+
+TEST(Session, ScanWithoutAScannerSaysItIsNotBuilt) {
+  Session s(world().rig());
+  EXPECT_THROW(s.scan(reference().image, reference().image), NotImplemented);
+}
+
+TEST(Session, WrongFramesAreInvalidArguments) {
+  Session s(world().rig(), {}, truth_scanner());
+  s.scan(reference().image, reference().image);
+  cv::Mat small;
+  cv::resize(reference().image, small, {320, 240});
+  EXPECT_THROW(s.track(small), InvalidArgument);
+  cv::Mat wide;
+  reference().image.convertTo(wide, CV_16UC3, 256);
+  EXPECT_THROW(s.track(wide), InvalidArgument);
+  EXPECT_THROW(s.track(cv::Mat()), InvalidArgument);
+  cv::Mat two(reference().image.size(), CV_8UC2, cv::Scalar::all(100));
+  EXPECT_THROW(s.track(two), InvalidArgument);
+  EXPECT_THROW(s.scan(small, reference().image), InvalidArgument);
+  // Grey and BGRA frames of the right size are fine.
+  cv::Mat grey, bgra;
+  cv::cvtColor(reference().image, grey, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(reference().image, bgra, cv::COLOR_BGR2BGRA);
+  EXPECT_TRUE(s.track(grey).has_pose());
+  EXPECT_TRUE(s.track(bgra).has_pose());
+}
+
+TEST(Session, ScanWithTooFewPointsIsRefusedAndKeepsThePreviousMap) {
+  ScanResult tiny = world().ground_truth_scan();
+  cv::Mat keep = cv::Mat::zeros(tiny.depth.size(), CV_8U);
+  keep(cv::Rect(300, 200, 16, 16)).setTo(1);
+  tiny.depth.setTo(0, keep == 0);
+  bool use_tiny = false;
+  Session s(world().rig(), {}, [&](const cv::Mat&) { return use_tiny ? tiny : world().ground_truth_scan(); });
+  s.scan(reference().image, reference().image);
+  const std::size_t points = s.map().size();
+  use_tiny = true;
+  EXPECT_THROW(s.scan(reference().image, reference().image), InvalidArgument);
+  EXPECT_EQ(s.map().size(), points);
+  ScanResult none;
+  none.reason = "no stripes found";
+  EXPECT_THROW(s.build_map(none, reference().image), InvalidArgument);
+}
+
+TEST(Session, ReferenceFramePosesAtIdentityAndStatesStartInitializing) {
+  Session s(world().rig(), {}, truth_scanner());
+  s.scan(reference().image, reference().image);
+  const FrameResult r = s.track(world().render(world().plan(SequenceKind::kOrbit, 10), SequenceKind::kOrbit, 0).image);
+  ASSERT_TRUE(r.has_pose());
+  EXPECT_EQ(r.state, TrackingState::kTracking);
+  EXPECT_EQ(r.reason, TrackingReason::kNone);
+  EXPECT_LT(rotation_error_deg(*r.cam_from_world, {}), 0.2);
+  EXPECT_LT(cv::norm(r.cam_from_world->t), 3.0);  // mm, at ~1 m
+  EXPECT_GE(r.inliers, 30);
+  EXPECT_GT(r.rms_px, 0.0);
+  EXPECT_LT(r.rms_px, 1.5);
+  EXPECT_GT(r.timings.get("detect"), 0.0);
+  EXPECT_GT(r.timings.get("total"), 0.0);
+
+  // A black frame: too dark, no pose, LOST (it tracked before); after reset(): INITIALIZING.
+  const cv::Mat black(reference().image.size(), CV_8UC3, cv::Scalar::all(3));
+  FrameResult dark = s.track(black);
+  EXPECT_FALSE(dark.has_pose());
+  EXPECT_EQ(dark.state, TrackingState::kLost);
+  EXPECT_EQ(dark.reason, TrackingReason::kTooDark);
+  s.reset();
+  dark = s.track(black);
+  EXPECT_EQ(dark.state, TrackingState::kInitializing);
+  EXPECT_EQ(dark.frame_index, 0);
+}
+
+TEST(Session, BlurredAndFeaturelessFramesSayWhy) {
+  Session s(world().rig(), {}, truth_scanner());
+  s.scan(reference().image, reference().image);
+  cv::Mat blurred;
+  cv::GaussianBlur(reference().image, blurred, cv::Size(), 25);
+  const FrameResult b = s.track(blurred);
+  EXPECT_FALSE(b.has_pose());
+  EXPECT_EQ(b.reason, TrackingReason::kTooBlurred);
+  const cv::Mat grey(reference().image.size(), CV_8UC3, cv::Scalar::all(128));
+  cv::Mat noisy = grey.clone();
+  cv::randn(noisy, cv::Scalar::all(128), cv::Scalar::all(1.5));  // sharp enough, but nothing to detect
+  const FrameResult f = s.track(noisy);
+  EXPECT_FALSE(f.has_pose());
+  EXPECT_TRUE(f.reason == TrackingReason::kTooFewFeatures || f.reason == TrackingReason::kTooBlurred ||
+              f.reason == TrackingReason::kTooFewMatches)
+      << to_string(f.reason);
+}
+
+TEST(Session, AMapFileRelocalisesAnotherSession) {
+  Session a(world().rig(), {}, truth_scanner());
+  a.scan(reference().image, reference().image);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("gridlight_session_map_" + std::to_string(::getpid()) + ".yml.gz"))
+          .string();
+  save_surface_map(path, a.map());
+  Session b(world().rig());
+  b.set_map(load_surface_map(path));
+  std::filesystem::remove(path);
+  const auto plan = world().plan(SequenceKind::kOrbit, 20);
+  const auto frame = world().render(plan, SequenceKind::kOrbit, 3);
+  const FrameResult ra = a.track(frame.image), rb = b.track(frame.image);
+  ASSERT_TRUE(ra.has_pose());
+  ASSERT_TRUE(rb.has_pose());
+  EXPECT_LT(rotation_error_deg(*rb.cam_from_world, *frame.truth), 0.3);
+  EXPECT_EQ(rb.inliers, ra.inliers);
+
+  // A map of another camera is refused.
+  SurfaceMap other = a.map();
+  other.camera.fx *= 1.1;
+  EXPECT_THROW(b.set_map(other), InvalidArgument);
+}
+
+TEST(Session, KltCarriesTheSlowFramesBetweenDetections) {
+  SessionOptions o;
+  o.tracker.klt.enabled = true;
+  o.tracker.klt.detection_interval = 5;
+  Session s(world().rig(), o, truth_scanner());
+  s.scan(reference().image, reference().image);
+  // The first frames of the 300-frame orbit: ~0.3 deg per frame, what KLT is for.
+  const auto plan = world().plan(SequenceKind::kOrbit, 300);
+  int klt = 0, detections = 0, run = 0, longest_run = 0;
+  for (int i = 0; i < 12; ++i) {
+    const auto frame = world().render(plan, SequenceKind::kOrbit, i);
+    const FrameResult r = s.track(frame.image);
+    ASSERT_TRUE(r.has_pose()) << i << ": " << to_string(r.reason);
+    EXPECT_LT(rotation_error_deg(*r.cam_from_world, *frame.truth), 0.3) << i;
+    if (r.source == PoseSource::kKlt) {
+      ++klt;
+      EXPECT_EQ(r.keypoints, 0);
+      EXPECT_EQ(r.timings.get("detect"), 0.0);
+      longest_run = std::max(longest_run, ++run);
+    } else {
+      ++detections;
+      run = 0;
+    }
+  }
+  EXPECT_GE(klt, 7);
+  EXPECT_GE(detections, 3);  // frames 0, 5, 10 at least: the interval is honoured
+  EXPECT_LE(longest_run, 4);
+}
+
+TEST(Session, OptionsAreChecked) {
+  SessionOptions o;
+  o.tracker.pose.ratio = 1.5;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.good_inliers = 3;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.klt.window_px = 4;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.frame_features.extended = true;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.map.min_points = 2;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+}
+
+TEST(Tracker, WorksWithAnyFeature2D) {
+  // The tracker is written against cv::Feature2D: SIFT (float) and ORB (binary) maps track too.
+  for (cv::Ptr<cv::Feature2D> det : {cv::Ptr<cv::Feature2D>(cv::SIFT::create(1500)),
+                                     cv::Ptr<cv::Feature2D>(cv::ORB::create(1500))}) {
+    const SurfaceMap map = build_surface_map(reference().image, world().ground_truth_scan(), world().rig().camera, *det);
+    Tracker t(map, det);
+    const auto plan = world().plan(SequenceKind::kOrbit, 20);
+    const auto frame = world().render(plan, SequenceKind::kOrbit, 2);
+    const FrameResult r = t.track(frame.image);
+    ASSERT_TRUE(r.has_pose()) << det->getDefaultName() << ": " << to_string(r.reason);
+    EXPECT_LT(rotation_error_deg(*r.cam_from_world, *frame.truth), 0.5) << det->getDefaultName();
+  }
+  // A map built by one detector cannot be tracked with another.
+  auto sift = cv::SIFT::create(1500);
+  const SurfaceMap map = build_surface_map(reference().image, world().ground_truth_scan(), world().rig().camera, *sift);
+  EXPECT_THROW(Tracker(map, Surf::create()), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace gridlight

@@ -1,0 +1,100 @@
+// Full synthetic tracking evaluation (the bars): 300 frames per sequence on the virtual rig,
+// 5,000 noise frames, with and without KLT. Prints one table line per sequence and the verdict.
+//
+//   gridlight_track_synthetic_eval [--frames 300] [--noise 5000] [--klt 0|1|both] [--only orbit,shake]
+//                                  [--dump DIR] [--csv FILE]
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <vector>
+#include <set>
+#include <string>
+
+#include "gridlight/tracking/session.hpp"
+#include "sequence_evaluation.hpp"
+#include "synthetic_sequences.hpp"
+
+using namespace gridlight;
+using namespace gridlight::tracking_testing;
+
+int main(int argc, char** argv) {
+  int frames = 300, noise = 5000;
+  std::string klt = "both", dump, csv, only;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--frames") frames = std::atoi(v.c_str());
+    else if (a == "--noise") noise = std::atoi(v.c_str());
+    else if (a == "--klt") klt = v;
+    else if (a == "--dump") dump = v;
+    else if (a == "--csv") csv = v;
+    else if (a == "--only") only = v;
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  const SyntheticWorld world(GRIDLIGHT_DATA_DIR);
+  const sim::RenderedFrame ref = world.reference();
+  if (!dump.empty()) cv::imwrite(dump + "/reference.png", ref.image);
+  std::ofstream out;
+  if (!csv.empty()) {
+    out.open(csv);
+    out << "klt,sequence,frame,occluded,state,reason,source,inliers,rms_px,rot_err_deg,pos_err_pct,total_ms\n";
+  }
+  bool all_pass = true;
+  std::vector<int> modes;
+  if (klt != "1") modes.push_back(0);
+  if (klt != "0") modes.push_back(1);
+  std::vector<std::unique_ptr<Session>> sessions;
+  std::vector<Session*> raw;
+  for (int use_klt : modes) {
+    SessionOptions options;
+    options.tracker.klt.enabled = use_klt != 0;
+    sessions.push_back(std::make_unique<Session>(world.rig(), options,
+                                                 [&](const cv::Mat&) { return world.ground_truth_scan(); }));
+    sessions.back()->scan(ref.image, ref.image);
+    raw.push_back(sessions.back().get());
+  }
+  const Session& first = *sessions.front();
+  std::printf("map: %zu points (%d detected, %d off surface, %d on depth edges)\n", first.map().size(),
+              first.map_stats().detected, first.map_stats().off_surface, first.map_stats().discontinuity);
+  for (SequenceKind kind : {SequenceKind::kOrbit, SequenceKind::kPushPull, SequenceKind::kShake,
+                            SequenceKind::kOcclusion, SequenceKind::kNoise}) {
+    if (!only.empty() && only.find(to_string(kind)) == std::string::npos) continue;
+    const int n = kind == SequenceKind::kNoise ? noise : frames;
+    if (n < 2) continue;
+    const std::vector<SequenceReport> reps = run_sequence(world, raw, kind, n);
+    for (std::size_t k = 0; k < reps.size(); ++k) {
+      const SequenceReport& rep = reps[k];
+      std::printf("klt %d  %s\n", modes[k], rep.summary().c_str());
+      bool pass = rep.false_poses == 0 && rep.noise_poses == 0 && rep.posed_occluded == 0;
+      if (kind != SequenceKind::kNoise) {
+        pass = pass && rep.median_rotation_deg <= 0.3 && rep.median_position_percent <= 0.5 &&
+               rep.tracked_fraction() >= 0.98;
+      }
+      if (kind == SequenceKind::kOcclusion) pass = pass && rep.reacquire_frames >= 0 && rep.reacquire_frames <= 3;
+      all_pass = all_pass && pass;
+      if (!pass) std::printf("   ^ FAILS a bar\n");
+      if (out) {
+        for (const FrameLog& l : rep.log) {
+          out << modes[k] << ',' << to_string(kind) << ',' << l.index << ',' << l.occluded << ','
+              << to_string(l.result.state) << ",\"" << to_string(l.result.reason) << "\"," << to_string(l.result.source)
+              << ',' << l.result.inliers << ',' << l.result.rms_px << ',' << l.rotation_deg << ','
+              << l.position_percent << ',' << l.result.timings.get("total") << '\n';
+        }
+      }
+    }
+    std::fflush(stdout);
+    if (!dump.empty() && kind != SequenceKind::kNoise) {
+      const auto plan = world.plan(kind, n);
+      for (int i : {0, n / 4, n / 2, 3 * n / 4}) {
+        cv::imwrite(dump + "/" + to_string(kind) + "_" + std::to_string(i) + ".png", world.render(plan, kind, i).image);
+      }
+    }
+  }
+  std::printf("%s\n", all_pass ? "ALL BARS MET" : "SOME BARS NOT MET");
+  return all_pass ? 0 : 1;
+}
