@@ -9,6 +9,8 @@ gridlight_add_library(gridlight_procam_calibration
     src/bundle_adjustment.cpp
     src/procam_calibration.cpp
     src/procam_folder.cpp
+    src/surface_fit.cpp
+    src/procam_plot.cpp
   PUBLIC_LINKS gridlight_calibration gridlight_structured_light gridlight_core opencv_core
   PRIVATE_LINKS Eigen3::Eigen opencv_calib3d opencv_imgproc opencv_imgcodecs)
 

@@ -8,6 +8,7 @@
 #include "gridlight/calibration/procam_calibration.hpp"
 #include "gridlight/calibration/procam_folder.hpp"
 #include "gridlight/calibration/rig_file.hpp"
+#include "rig_a_scan_check.hpp"
 
 using namespace gridlight;
 
@@ -20,6 +21,22 @@ int main(int argc, char** argv) {
   options.board = info.board;
   options.projector_size = info.projector_size;
   options.canvas_size = cropped_canvas_size(info.projector_size);
+  // Option overrides for studying the method: name=value after the data folder and view list.
+  for (int a = 3; a < argc; ++a) {
+    const std::string arg = argv[a];
+    const size_t eq = arg.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = arg.substr(0, eq);
+    const double value = std::stod(arg.substr(eq + 1));
+    if (key == "sigma") options.board_point_sigma = value;
+    else if (key == "points") options.refine_board_points = value != 0.0;
+    else if (key == "white") options.min_white_fraction = value;
+    else if (key == "window") options.white_window_px = static_cast<int>(value);
+    else if (key == "mad") options.outlier_mad_factor = value;
+    else if (key == "rounds") options.outlier_rounds = static_cast<int>(value);
+    else if (key == "k") options.distortion_coefficients = static_cast<int>(value);
+    else std::fprintf(stderr, "unknown option %s\n", key.c_str());
+  }
   const ProcamCalibration cal = calibrate_procam(load_procam_views(dir, ids), options,
       [](const ProcamViewObservations& o, const std::string& reason) {
         std::printf("view %02d: %zu corners, %d nodes decoded %s\n", o.id, o.corners.size(), o.decoded_nodes,
@@ -49,5 +66,15 @@ int main(int argc, char** argv) {
               tr[0], tr[1], tr[2], pct(cv::norm(t), cv::norm(tr)), angle);
   std::printf("R differs by %.3f deg\n",
               rotation_angle_between(ours.prj_from_cam.R, ref.prj_from_cam.R) * 180.0 / CV_PI);
+  // Scanning with each calibration: same nodes, triangulated by each rig, fitted.
+  const PatternDescriptor pattern = make_pattern(options.projector_size, options.canvas_size);
+  const auto sheet = rig_a_check::object_nodes(dir, 9, pattern);
+  const auto cylinder = rig_a_check::object_nodes(dir, 10, pattern);
+  for (const auto& [name, rig] : {std::pair<const char*, const RigCalibration*>{"ours", &ours}, {"reference", &ref}}) {
+    const PlaneFit p = fit_plane(rig_a_check::triangulate_nodes(*rig, sheet));
+    const CylinderFit c = fit_cylinder(rig_a_check::triangulate_nodes(*rig, cylinder));
+    std::printf("%-9s view 09 plane RMS %.3f mm (%d of %zu nodes) | view 10 cylinder RMS %.3f mm, radius %.1f mm (%d of %zu nodes)\n",
+                name, p.rms, p.inliers, sheet.size(), c.rms, c.radius, c.inliers, cylinder.size());
+  }
   return 0;
 }
