@@ -29,3 +29,13 @@ add_executable(gridlight_sl_inspect tools/sl_inspect.cpp)
 target_link_libraries(gridlight_sl_inspect PRIVATE gridlight_structured_light opencv_imgcodecs opencv_imgproc)
 target_include_directories(gridlight_sl_inspect PRIVATE src)
 gridlight_set_warnings(gridlight_sl_inspect)
+
+gridlight_add_test(structured_light_real_test
+  SOURCES tests/decoder_real_test.cpp
+  LINKS gridlight_structured_light gridlight_calibration opencv_imgcodecs opencv_imgproc)
+target_include_directories(structured_light_real_test PRIVATE tools)
+
+gridlight_add_test(structured_light_bad_input_test
+  SOURCES tests/bad_input_test.cpp
+  LINKS gridlight_structured_light gridlight_calibration opencv_imgcodecs opencv_imgproc)
+target_include_directories(structured_light_bad_input_test PRIVATE tools)

@@ -83,6 +83,13 @@ int main(int argc, char** argv) {
       cv::Mat out;
       cv::resize(frame, out, frame.size() * 2, 0, 0, cv::INTER_NEAREST);
       for (const GridNode& n : res.nodes) cv::circle(out, n.cam_px * 2, 3, cv::Scalar(255, 255, 255), 1);
+      for (size_t k = 0; k < cu.size(); ++k)
+        if (epipolar_distance(F, cu[k], pu[k]) > 1.5) {
+          cv::circle(out, raw.nodes[k].cam_px * 2, 5, cv::Scalar(255, 0, 255), 2);
+          char txt[32];
+          std::snprintf(txt, sizeof(txt), "%d,%d", raw.nodes[k].col, raw.nodes[k].row);
+          cv::putText(out, txt, raw.nodes[k].cam_px * 2 + cv::Point2d(4, -4), cv::FONT_HERSHEY_PLAIN, 0.8, cv::Scalar(255, 0, 255));
+        }
       for (const rig_a::ReferenceNode& r : view.nodes) {
         bool hit = false;
         for (const GridNode& n : res.nodes) hit |= cv::norm(n.cam_px - r.cam_px) <= 1.5;
