@@ -1,6 +1,6 @@
 # libgridlight: the stable C ABI, one shared library with the SDK linked in.
 add_library(gridlight_capi SHARED
-  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp)
+  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp)
 add_library(Gridlight::gridlight ALIAS gridlight_capi)
 set_target_properties(gridlight_capi PROPERTIES
   OUTPUT_NAME gridlight
@@ -13,7 +13,7 @@ set_target_properties(gridlight_capi PROPERTIES
 target_include_directories(gridlight_capi
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light opencv_imgproc)
+target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light gridlight_tracking opencv_imgproc)
 target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map -Wl,--no-undefined)
 gridlight_set_warnings(gridlight_capi)
 # Debug info in the C ABI's own objects lets abidiff compare struct layouts, not just symbols.
@@ -63,3 +63,4 @@ if(GRIDLIGHT_BUILD_TESTS AND GRIDLIGHT_ABIDIFF AND NOT GRIDLIGHT_SANITIZE)
                    -DBASELINE=${CMAKE_CURRENT_SOURCE_DIR}/abi/libgridlight.abi -DHEADERS=${CMAKE_CURRENT_SOURCE_DIR}/include
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_abi.cmake)
 endif()
+

@@ -60,3 +60,22 @@ cv::Mat to_bgr(const gridlight_image_view* view, const char* what);
 }  // namespace gridlight::capi
 
 #include "c_api_support_inl.hpp"
+
+namespace gridlight::capi {
+
+// Fills a caller's output struct from `value`, as much as the caller's struct_size holds (an app
+// built against an older header gets the fields it knows). `min_size`: first released size.
+template <typename T>
+int32_t write_output(const char* function, T* out, size_t min_size, T value) {
+  if (out == nullptr) return fail(GRIDLIGHT_ERROR_INVALID_ARGUMENT, std::string(function) + ": output struct is NULL");
+  const uint32_t size = out->struct_size;
+  if (size < min_size || size > (1u << 16)) {
+    return fail(GRIDLIGHT_ERROR_STRUCT_SIZE, std::string(function) + ": output struct_size " + std::to_string(size) +
+                                                 " is not a released size; initialise it with its _INIT macro");
+  }
+  value.struct_size = size < sizeof(T) ? size : static_cast<uint32_t>(sizeof(T));
+  std::memcpy(out, &value, std::min<size_t>(size, sizeof(T)));
+  return GRIDLIGHT_OK;
+}
+
+}  // namespace gridlight::capi

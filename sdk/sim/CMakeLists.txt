@@ -1,3 +1,5 @@
+# Editing a preset re-runs the configure step, which re-embeds it.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS presets/thesis-rig.yml presets/default-scene.yml)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/presets/thesis-rig.yml GRIDLIGHT_PRESET_RIG)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/presets/default-scene.yml GRIDLIGHT_PRESET_SCENE)
 configure_file(src/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp @ONLY)

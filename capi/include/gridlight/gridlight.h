@@ -156,6 +156,111 @@ GRIDLIGHT_API int32_t gridlight_pattern_render(const gridlight_rig* rig, const g
                                                uint8_t* bgr, size_t buffer_bytes, int32_t stride_bytes,
                                                int32_t* out_width, int32_t* out_height);
 
+
+/* ---- Session: scan once, then track every frame ----------------------------------------- */
+
+typedef struct gridlight_session gridlight_session;
+typedef struct gridlight_scan gridlight_scan;
+
+typedef struct gridlight_session_options {
+  uint32_t struct_size;
+  int32_t canvas_width;   /* pattern variant, as in gridlight_pattern_options (0: dense) */
+  int32_t canvas_height;
+  int32_t max_keypoints;  /* per tracked frame; 0: the SDK's default */
+  float ratio_test;       /* 2-NN ratio; 0: the default 0.7 */
+  int32_t use_klt;        /* frame-to-frame KLT between detections: -1 default, 0 off, 1 on */
+} gridlight_session_options;
+#define GRIDLIGHT_SESSION_OPTIONS_INIT {sizeof(gridlight_session_options), 0, 0, 0, 0.0f, -1}
+
+GRIDLIGHT_API int32_t gridlight_session_create(const gridlight_rig* rig, const gridlight_session_options* options,
+                                               gridlight_session** out_session);
+GRIDLIGHT_API void gridlight_session_destroy(gridlight_session* session);
+
+/* Return non-zero to cancel the call in progress (it then returns GRIDLIGHT_ERROR_CANCELLED and
+ * leaves the session as it was before the call). */
+typedef int32_t (*gridlight_progress_callback)(float fraction, const char* stage, void* user_data);
+
+typedef struct gridlight_scan_options {
+  uint32_t struct_size;
+  gridlight_progress_callback progress; /* may be NULL */
+  void* user_data;
+} gridlight_scan_options;
+#define GRIDLIGHT_SCAN_OPTIONS_INIT {sizeof(gridlight_scan_options), NULL, NULL}
+
+/* Scans the pattern frame, builds the tracking map from the scan and the reference frame (same
+ * pose, pattern off) and resets tracking. `out_scan` (may be NULL) receives the scan, owned by
+ * the caller. On failure the session keeps its previous map. */
+GRIDLIGHT_API int32_t gridlight_session_scan(gridlight_session* session, const gridlight_image_view* pattern_frame,
+                                             const gridlight_image_view* reference_frame,
+                                             const gridlight_scan_options* options, gridlight_scan** out_scan);
+
+/* Counts of a scan. An output struct: set struct_size (GRIDLIGHT_SCAN_INFO_INIT); the library
+ * fills the fields that fit. */
+typedef struct gridlight_scan_info {
+  uint32_t struct_size;
+  int32_t candidates;   /* grid node candidates (stripe crossings) */
+  int32_t decoded;      /* nodes with a (col, row) label */
+  int32_t amended;      /* decoded nodes whose colour the code corrected */
+  int32_t rejected;     /* labelled candidates dropped */
+  int32_t triangulated; /* nodes with a 3D point */
+  int32_t triangles;    /* surface mesh triangles */
+  int32_t map_points;   /* keypoints of the reference frame anchored on the surface */
+  double milliseconds;  /* scan and map building */
+} gridlight_scan_info;
+#define GRIDLIGHT_SCAN_INFO_INIT {sizeof(gridlight_scan_info), 0, 0, 0, 0, 0, 0, 0, 0.0}
+
+GRIDLIGHT_API int32_t gridlight_scan_get_info(const gridlight_scan* scan, gridlight_scan_info* out_info);
+#define GRIDLIGHT_PLY_POINTS 1 /* triangulated nodes as a point cloud */
+#define GRIDLIGHT_PLY_MESH 2   /* the surface mesh */
+GRIDLIGHT_API int32_t gridlight_scan_export_ply(const gridlight_scan* scan, const char* path, int32_t what);
+GRIDLIGHT_API void gridlight_scan_destroy(gridlight_scan* scan);
+
+/* Maps: save the session's map, or track against one saved earlier (same camera). */
+GRIDLIGHT_API int32_t gridlight_session_save_map(const gridlight_session* session, const char* path);
+GRIDLIGHT_API int32_t gridlight_session_load_map(gridlight_session* session, const char* path);
+
+#define GRIDLIGHT_TRACKING_INITIALIZING 0
+#define GRIDLIGHT_TRACKING_TRACKING 1
+#define GRIDLIGHT_TRACKING_LIMITED 2
+#define GRIDLIGHT_TRACKING_LOST 3
+
+#define GRIDLIGHT_REASON_NONE 0
+#define GRIDLIGHT_REASON_TOO_DARK 1
+#define GRIDLIGHT_REASON_TOO_BLURRED 2
+#define GRIDLIGHT_REASON_TOO_FEW_FEATURES 3
+#define GRIDLIGHT_REASON_TOO_FEW_MATCHES 4
+#define GRIDLIGHT_REASON_TOO_FEW_INLIERS 5
+#define GRIDLIGHT_REASON_LOW_INLIER_RATIO 6
+#define GRIDLIGHT_REASON_HIGH_REPROJECTION_ERROR 7
+#define GRIDLIGHT_REASON_IMPLAUSIBLE_POSE 8
+#define GRIDLIGHT_REASON_FEW_INLIERS 9
+
+/* One tracked frame. An output struct: set struct_size (GRIDLIGHT_FRAME_RESULT_INIT). */
+typedef struct gridlight_frame_result {
+  uint32_t struct_size;
+  int32_t state;    /* GRIDLIGHT_TRACKING_* */
+  int32_t reason;   /* GRIDLIGHT_REASON_* */
+  int32_t has_pose; /* 1 for TRACKING and LIMITED; cam_from_world is zero otherwise */
+  int32_t keypoints;
+  int32_t matches;
+  int32_t inliers;
+  int32_t reserved; /* 0 */
+  double rms_px;
+  gridlight_pose cam_from_world;
+  double timestamp;    /* the frame's */
+  double milliseconds; /* the whole track call */
+} gridlight_frame_result;
+#define GRIDLIGHT_FRAME_RESULT_INIT {sizeof(gridlight_frame_result), 0, 0, 0, 0, 0, 0, 0, 0.0, {{0}, {0}}, 0.0, 0.0}
+
+/* Tracks one frame (the rig camera's size; any GRIDLIGHT_PIXEL_* format). A frame whose pose
+ * cannot be trusted is not an error: the result says LOST and why. */
+GRIDLIGHT_API int32_t gridlight_session_track(gridlight_session* session, const gridlight_image_view* frame,
+                                              gridlight_frame_result* out_result);
+/* Back to INITIALIZING against the same map. */
+GRIDLIGHT_API int32_t gridlight_session_reset(gridlight_session* session);
+GRIDLIGHT_API const char* gridlight_tracking_state_string(int32_t state);
+GRIDLIGHT_API const char* gridlight_tracking_reason_string(int32_t reason);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

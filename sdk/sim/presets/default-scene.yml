@@ -12,13 +12,16 @@ objects:
     rvec: [ 0., 0., 0. ]
     t: [ 0., 0., 1150. ]
     texture: oxford/graf/img1.ppm
-    albedo: [ 0.7, 0.7, 0.7 ]
+    # Grey and light, like a printed poster: texture for tracking, neutral for the colour code.
+    texture_grey: 1
+    texture_range: [ 0.35, 0.95 ]
   - name: bunny
     mesh: meshes/stanford_bunny/bun_zipper.ply
-    scale: 1500.
-    # The bunny's own frame has y up; ours has y down: turn it by pi about x.
+    scale: 1100.
+    # The bunny's own frame has y up; ours has y down: turn it by pi about x. Placed low in the
+    # view: the thesis projector lights the lower part of the camera image.
     rvec: [ 3.14159265, 0., 0. ]
-    t: [ 20., 150., 1010. ]
+    t: [ 20., 145., 1000. ]
     albedo: [ 0.75, 0.78, 0.8 ]
 fallback:
   - name: backdrop
@@ -28,7 +31,8 @@ fallback:
     rvec: [ 0., 0., 0. ]
     t: [ 0., 0., 1150. ]
     texture: procedural
-    albedo: [ 0.7, 0.7, 0.7 ]
+    texture_grey: 1
+    texture_range: [ 0.35, 0.95 ]
   - name: ball
     shape: sphere
     radius: 90.

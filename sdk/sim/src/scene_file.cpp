@@ -99,6 +99,18 @@ bool read_object(const cv::FileNode& n, const std::string& file, const std::stri
       if (obj.texture.empty()) throw FileError(path, "", "not a readable image");
     }
     if (obj.mesh.uvs.empty()) throw FileError(file, k + ".texture", "the mesh has no uvs to map a texture");
+    // A grey texture keeps the projected colours' hues (what a colour-coded pattern is decoded
+    // by) while still giving the tracker texture; `texture_range` maps it into [lo, hi] albedo.
+    if (!n["texture_grey"].empty() && static_cast<int>(n["texture_grey"]) != 0) {
+      cv::Mat grey;
+      cv::cvtColor(obj.texture, grey, cv::COLOR_BGR2GRAY);
+      cv::cvtColor(grey, obj.texture, cv::COLOR_GRAY2BGR);
+    }
+    if (!n["texture_range"].empty()) {
+      const auto r = numbers(n["texture_range"], file, k + ".texture_range", 2);
+      if (!(r[0] >= 0 && r[1] <= 1 && r[0] < r[1])) throw FileError(file, k + ".texture_range", "expected 0 <= lo < hi <= 1");
+      obj.texture.convertTo(obj.texture, CV_8UC3, r[1] - r[0], 255.0 * r[0]);
+    }
   }
   return true;
 }

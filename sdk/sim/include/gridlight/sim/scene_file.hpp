@@ -6,7 +6,8 @@
 // sizes (`size: [w, h]`, `cells: [nx, ny]`, `size: [x, y, z]`, `radius`, `height`); a pose
 // `rvec` (Rodrigues) and `t` (world_from_object, rig units); an `albedo: [b, g, r]` and an
 // optional `texture: PATH` (or `procedural`, a seeded random texture with corners for
-// tracking). An optional `fallback` list is used instead when a file of `objects` is missing.
+// tracking), with `texture_grey: 1` to drop its colours and `texture_range: [lo, hi]` to map
+// it into that albedo range. An optional `fallback` list is used instead when a file of `objects` is missing.
 
 #include <string>
 
