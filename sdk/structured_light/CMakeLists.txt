@@ -39,3 +39,11 @@ gridlight_add_test(structured_light_bad_input_test
   SOURCES tests/bad_input_test.cpp
   LINKS gridlight_structured_light gridlight_calibration opencv_imgcodecs opencv_imgproc)
 target_include_directories(structured_light_bad_input_test PRIVATE tools)
+
+# Synthetic evaluation on the virtual rig (needs gridlight_sim).
+if(TARGET gridlight_sim)
+  add_executable(gridlight_sl_synthetic tools/sl_synthetic.cpp)
+  target_link_libraries(gridlight_sl_synthetic PRIVATE gridlight_structured_light gridlight_sim)
+  target_compile_definitions(gridlight_sl_synthetic PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
+  gridlight_set_warnings(gridlight_sl_synthetic)
+endif()

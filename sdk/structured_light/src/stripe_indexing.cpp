@@ -38,6 +38,56 @@ class OffsetUnionFind {
   std::vector<int> pot_;
 };
 
+struct OffsetScore {
+  double value = -1e18;
+  int offset = 0;
+  int matches = 0;
+  int known = 0;
+  double second = -1e18;
+};
+
+// Best absolute offset of a set of curves with relative indices: colour agreement minus
+// disagreement (a member outside the projected stripes disagrees), weighted by each curve's
+// colour certainty.
+OffsetScore best_offset(const std::vector<int>& members, OffsetUnionFind& uf, const std::vector<StripeCurve>& curves,
+                        const std::vector<int>& expected_labels) {
+  const int visible = static_cast<int>(expected_labels.size());
+  int umin = 1 << 30, umax = -(1 << 30);
+  for (int c : members) umin = std::min(umin, uf.pot(c)), umax = std::max(umax, uf.pot(c));
+  OffsetScore best;
+  for (int offset = -umax; offset <= visible - 1 - umin; ++offset) {
+    double value = 0.0;
+    int matches = 0, known = 0;
+    for (int c : members) {
+      if (curves[c].label < 0) continue;
+      ++known;
+      const int k = uf.pot(c) + offset;
+      const double w = 0.5 + 0.5 * curves[c].label_votes;
+      if (k >= 0 && k < visible && expected_labels[k] == curves[c].label) {
+        value += w;
+        ++matches;
+      } else {
+        value -= w;
+      }
+    }
+    if (value > best.value) {
+      const double previous = best.value;
+      best = {value, offset, matches, known, std::max(previous, best.second)};
+    } else if (value > best.second) {
+      best.second = value;
+    }
+  }
+  return best;
+}
+
+// A set decodes on its own when its best offset is clear: enough agreeing stripes, most of its
+// coloured stripes agreeing, and a winner by two well-coloured stripes.
+bool decodes_alone(const OffsetScore& s, const IndexingParams& params) {
+  if (s.known == 0 || s.matches < params.min_matches) return false;
+  if (static_cast<double>(s.matches) / s.known < params.min_agreement) return false;
+  return s.second < -1e17 || s.value - s.second >= 2.0;
+}
+
 }  // namespace
 
 std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, const std::vector<CurveLink>& links,
@@ -52,8 +102,35 @@ std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, con
   std::vector<CurveLink> sorted = links;
   std::stable_sort(sorted.begin(), sorted.end(), [](const CurveLink& x, const CurveLink& y) { return x.weight > y.weight; });
   OffsetUnionFind uf(n);
-  for (const CurveLink& link : sorted)
-    if (!uf.unite(link.a, link.b, 1)) ++st.link_conflicts;
+  std::vector<std::vector<int>> members_of(n);
+  for (int c = 0; c < n; ++c) members_of[c] = {c};
+  for (const CurveLink& link : sorted) {
+    const int ra = uf.find(link.a), rb = uf.find(link.b);
+    if (ra == rb) {
+      if (uf.pot(link.b) - uf.pot(link.a) != 1) ++st.link_conflicts;
+      continue;
+    }
+    // Two sets that each decode on their own join only if their codes agree with the link: a
+    // link across an occlusion edge (a stripe on the object next to one on the background) would
+    // otherwise merge two surfaces with unrelated offsets and spoil both.
+    if (static_cast<int>(members_of[ra].size()) >= params.min_matches &&
+        static_cast<int>(members_of[rb].size()) >= params.min_matches) {
+      const OffsetScore sa = best_offset(members_of[ra], uf, curves, expected_labels);
+      const OffsetScore sb = best_offset(members_of[rb], uf, curves, expected_labels);
+      if (decodes_alone(sa, params) && decodes_alone(sb, params)) {
+        const int index_a = uf.pot(link.a) + sa.offset, index_b = uf.pot(link.b) + sb.offset;
+        if (index_b != index_a + 1) {
+          ++st.link_conflicts;
+          continue;
+        }
+      }
+    }
+    uf.unite(link.a, link.b, 1);
+    const int root = uf.find(link.a);
+    const int other = root == ra ? rb : ra;
+    members_of[root].insert(members_of[root].end(), members_of[other].begin(), members_of[other].end());
+    members_of[other].clear();
+  }
 
   std::map<int, std::vector<int>> sets;
   for (int c = 0; c < n; ++c) sets[uf.find(c)].push_back(c);
@@ -63,45 +140,9 @@ std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, con
     ++st.sets;
     const int id = set_id++;
     if (static_cast<int>(members.size()) < params.min_matches) continue;
-    int umin = 1 << 30, umax = -(1 << 30);
-    for (int c : members) umin = std::min(umin, uf.pot(c)), umax = std::max(umax, uf.pot(c));
-
-    // Score every absolute offset: colour agreement minus disagreement (a member outside the
-    // projected stripes is a disagreement), weighted by each curve's colour certainty.
-    struct Score {
-      double value = -1e18;
-      int offset = 0;
-      int matches = 0;
-      int known = 0;
-    };
-    Score best, second;
-    for (int offset = -umax; offset <= visible - 1 - umin; ++offset) {
-      double value = 0.0;
-      int matches = 0, known = 0;
-      for (int c : members) {
-        if (curves[c].label < 0) continue;
-        ++known;
-        const int k = uf.pot(c) + offset;
-        const double w = 0.5 + 0.5 * curves[c].label_votes;
-        if (k >= 0 && k < visible && expected_labels[k] == curves[c].label) {
-          value += w;
-          ++matches;
-        } else {
-          value -= w;
-        }
-      }
-      if (value > best.value) {
-        second = best;
-        best = {value, offset, matches, known};
-      } else if (value > second.value) {
-        second = {value, offset, matches, known};
-      }
-    }
-    if (best.known == 0 || best.matches < params.min_matches) continue;
+    const OffsetScore best = best_offset(members, uf, curves, expected_labels);
+    if (!decodes_alone(best, params)) continue;
     const double agreement = static_cast<double>(best.matches) / best.known;
-    if (agreement < params.min_agreement) continue;
-    // The winning offset must beat the runner-up clearly: by two well-coloured stripes.
-    if (second.value > -1e17 && best.value - second.value < 2.0) continue;
     ++st.decoded_sets;
 
     std::map<int, int> by_index;  // stripe index -> curve, to check local support

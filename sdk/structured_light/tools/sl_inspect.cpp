@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 
 #include "grid_topology.hpp"
@@ -21,7 +22,9 @@ using namespace gridlight::detail;
 int main(int argc, char** argv) {
   if (argc < 3) return 2;
   const cv::Mat frame = cv::imread(argv[1], cv::IMREAD_COLOR);
-  const PatternDescriptor pattern = make_pattern({800, 600}, cropped_canvas_size({800, 600}));
+  // Optional: projector W H (dense); default the rig-a cropped 800x600 pattern.
+  const PatternDescriptor pattern = argc >= 5 ? make_pattern({std::atoi(argv[3]), std::atoi(argv[4])})
+                                              : make_pattern({800, 600}, cropped_canvas_size({800, 600}));
   RidgeImages v, h;
   compute_ridges(frame, {}, 1.0, v, h);
   StripeDetectionParams sp;
