@@ -2,6 +2,8 @@
 
 #include "gridlight/core/error.hpp"
 
+#include <memory>
+
 namespace gridlight {
 
 SurfOptions SessionOptions::default_map_features() {
@@ -19,6 +21,7 @@ SurfOptions SessionOptions::default_frame_features() {
 }
 
 void SessionOptions::check() const {
+  scan.check();
   map.check();
   tracker.check();
   map_features.check();
@@ -28,21 +31,37 @@ void SessionOptions::check() const {
   }
 }
 
-Session::Session(RigCalibration rig, SessionOptions options, Scanner scanner)
-    : rig_(std::move(rig)), options_(std::move(options)), scanner_(std::move(scanner)) {
+Session::Session(RigCalibration rig, PatternDescriptor pattern, SessionOptions options)
+    : Session(std::move(rig), std::move(options), ScanFunction{}) {
+  pattern.check();
+  if (pattern.projector_size != rig_.projector.image_size) {
+    throw InvalidArgument("session: the pattern is for a " + std::to_string(pattern.projector_size.width) + "x" +
+                          std::to_string(pattern.projector_size.height) + " projector, the rig's is " +
+                          std::to_string(rig_.projector.image_size.width) + "x" +
+                          std::to_string(rig_.projector.image_size.height));
+  }
+  // The scanner is shared so that copies of the function stay cheap; it is immutable once made.
+  auto scanner = std::make_shared<const Scanner>(std::move(pattern), rig_, options_.scan);
+  scan_function_ = [scanner](const cv::Mat& frame) { return scanner->scan(frame); };
+}
+
+Session::Session(RigCalibration rig, SessionOptions options, ScanFunction scan_function)
+    : rig_(std::move(rig)), options_(std::move(options)), scan_function_(std::move(scan_function)) {
   rig_.check();
   options_.check();
 }
 
+Session::Session(RigCalibration rig, SessionOptions options)
+    : Session(std::move(rig), std::move(options), ScanFunction{}) {}
+
 ScanResult Session::scan(const cv::Mat& pattern_frame, const cv::Mat& reference_frame) {
-  if (!scanner_) {
-    throw NotImplemented(
-        "Session::scan: no scanner. sdk/structured_light decodes grid nodes (GridDecoder) but has no 3D scanner "
-        "(ScanResult::depth) yet; give the Session a Scanner, or use build_map() / set_map()");
+  if (!scan_function_) {
+    throw InvalidState("Session::scan: this session was made without a pattern or scan function; "
+                       "use build_map() or set_map()");
   }
   grey_frame(pattern_frame, rig_.camera.image_size, "scan pattern frame");
   grey_frame(reference_frame, rig_.camera.image_size, "scan reference frame");
-  ScanResult result = scanner_(pattern_frame);
+  ScanResult result = scan_function_(pattern_frame);
   build_map(result, reference_frame);
   return result;
 }

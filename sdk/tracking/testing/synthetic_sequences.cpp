@@ -80,11 +80,19 @@ SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling) :
   const sim::LoadedScene occluder = sim::parse_scene(kOccluderText, "tracking occluder", data_dir);
   scene_ = std::make_unique<sim::VirtualRig>(rig_, scene.scene, render_options(supersampling));
   occluded_ = std::make_unique<sim::VirtualRig>(rig_, occluder.scene, render_options(supersampling));
+  // The pattern is shot with the room light off, as a scan would be.
+  sim::VirtualRigOptions dark = render_options(supersampling);
+  dark.ambient = 0.02f;
+  pattern_ = std::make_unique<sim::VirtualRig>(rig_, scene.scene, dark);
   white_ = cv::Mat(rig_.projector.image_size, CV_8UC3, cv::Scalar::all(255));
   reference_ = scene_->render(white_, RigidTransform{}, 1000000);
 }
 
 sim::RenderedFrame SyntheticWorld::reference() const { return reference_; }
+
+cv::Mat SyntheticWorld::render_pattern_frame(const cv::Mat& projector_image) const {
+  return pattern_->render(projector_image, RigidTransform{}, 2000000).image;
+}
 
 ScanResult SyntheticWorld::ground_truth_scan() const {
   ScanResult scan;

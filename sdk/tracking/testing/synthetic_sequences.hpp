@@ -41,6 +41,8 @@ class SyntheticWorld {
   const cv::Vec3d& target() const { return target_; }
   // The frame at the scan pose under white light (the reference frame).
   sim::RenderedFrame reference() const;
+  // The scan-pose frame with the projector showing `projector_image` (e.g. the colour grid).
+  cv::Mat render_pattern_frame(const cv::Mat& projector_image) const;
   // The ground-truth depth of the reference pose packaged as a ScanResult (depth only).
   ScanResult ground_truth_scan() const;
 
@@ -60,6 +62,7 @@ class SyntheticWorld {
   cv::Vec3d target_;
   std::unique_ptr<sim::VirtualRig> scene_;
   std::unique_ptr<sim::VirtualRig> occluded_;
+  std::unique_ptr<sim::VirtualRig> pattern_;
   cv::Mat white_;
   sim::RenderedFrame reference_;  // rendered once: scans and references reuse it
 };

@@ -6,6 +6,9 @@
 
 #include <filesystem>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "gridlight/calibration/rig_file.hpp"
 #include "gridlight/core/error.hpp"
 #include "gridlight/tracking/session.hpp"
 #include "synthetic_sequences.hpp"
@@ -24,7 +27,7 @@ const sim::RenderedFrame& reference() {
   static const sim::RenderedFrame r = world().reference();
   return r;
 }
-Scanner truth_scanner() {
+ScanFunction truth_scanner() {
   return [](const cv::Mat&) { return world().ground_truth_scan(); };
 }
 
@@ -39,9 +42,32 @@ TEST(Session, TrackBeforeScanIsAnInvalidState) {
   EXPECT_THROW(s.map(), InvalidState);
 }
 
-TEST(Session, ScanWithoutAScannerSaysItIsNotBuilt) {
+TEST(Session, ScanWithoutAPatternIsAnInvalidState) {
   Session s(world().rig());
-  EXPECT_THROW(s.scan(reference().image, reference().image), NotImplemented);
+  EXPECT_THROW(s.scan(reference().image, reference().image), InvalidState);
+}
+
+// The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
+// frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
+// the identity. (The scanner does not decode the virtual rig's head scene yet, so the synthetic
+// sequences use the renderer's depth: see synthetic_sequences.hpp.)
+TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}));
+  const cv::Mat pattern_frame = cv::imread(dir + "colorGrid01.png"), white = cv::imread(dir + "lightGrid01.png");
+  const ScanResult scan = s.scan(pattern_frame, white);
+  EXPECT_GT(scan.counts.triangulated, 100) << scan.summary();
+  EXPECT_GE(s.map().size(), 30u);
+  for (const cv::Point3f& p : s.map().points) {
+    EXPECT_GT(p.z, 700.0f);  // the board is 0.9-1.1 m away (mm)
+    EXPECT_LT(p.z, 1300.0f);
+  }
+  const FrameResult r = s.track(white);
+  ASSERT_TRUE(r.has_pose()) << to_string(r.reason);
+  EXPECT_LT(rotation_error_deg(*r.cam_from_world, {}), 0.05);
+  EXPECT_LT(cv::norm(r.cam_from_world->t), 1.0);
 }
 
 TEST(Session, WrongFramesAreInvalidArguments) {
@@ -181,6 +207,7 @@ TEST(Session, KltCarriesTheSlowFramesBetweenDetections) {
 }
 
 TEST(Session, OptionsAreChecked) {
+  EXPECT_THROW(Session(world().rig(), make_pattern({800, 600})), InvalidArgument);  // another projector
   SessionOptions o;
   o.tracker.pose.ratio = 1.5;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);

@@ -1,14 +1,15 @@
 #pragma once
 // Session: the tracking pipeline an app drives. Scan once, then push frames.
 //
-//   gridlight::Session session(rig, options, scanner);
+//   gridlight::Session session(rig, make_pattern({800, 600}, {1920, 1440}));
 //   ScanResult scan = session.scan(pattern_frame, white_light_frame);  // builds the map
 //   for (;;) { FrameResult r = session.track(frame); if (r.has_pose()) draw(r.cam_from_world); }
 //
-// The scan turns the pattern frame into a ScanResult through the `Scanner` the session was given
-// (the structured-light scanner of sdk/structured_light; a test may pass one that returns the
-// virtual rig's ground-truth depth). The map is then built from the scan's depth map and the
-// reference frame, so the world frame is the camera frame at scan time.
+// The scan turns the pattern frame into a ScanResult with the structured-light Scanner of
+// sdk/structured_light (decode + reconstruct, for the pattern the session was given), or with a
+// ScanFunction passed instead (a test may return the virtual rig's ground-truth depth). The map is
+// then built from the scan's depth map and the reference frame, so the world frame is the camera
+// frame at scan time.
 //
 // Errors: frames of a size or type other than the rig camera's -> InvalidArgument; track() before
 // a map exists -> InvalidState; a scan whose surface anchors too few keypoints -> InvalidArgument
@@ -25,13 +26,16 @@
 
 #include "gridlight/features/surf.hpp"
 #include "gridlight/geometry/rig.hpp"
+#include "gridlight/structured_light/pattern.hpp"
 #include "gridlight/structured_light/scan_result.hpp"
+#include "gridlight/structured_light/scanner.hpp"
 #include "gridlight/tracking/surface_map.hpp"
 #include "gridlight/tracking/tracker.hpp"
 
 namespace gridlight {
 
 struct SessionOptions {
+  ScanOptions scan;  // the structured-light scanner's (decoder and reconstruction)
   SurfaceMapOptions map;
   TrackerOptions tracker;
   // Detector settings for the reference frame (the map) and for every tracked frame. They must
@@ -46,13 +50,17 @@ struct SessionOptions {
 };
 
 // Pattern frame -> scan (nodes, mesh, depth). Throwing is allowed; an empty depth is refused.
-using Scanner = std::function<ScanResult(const cv::Mat& pattern_frame)>;
+using ScanFunction = std::function<ScanResult(const cv::Mat& pattern_frame)>;
 
 class Session {
  public:
-  // Throws InvalidArgument for a bad rig or options. Without a scanner, scan() throws
-  // NotImplemented (use set_map() with a loaded map, or build_map() with a scan made elsewhere).
-  Session(RigCalibration rig, SessionOptions options = {}, Scanner scanner = {});
+  // Scans with gridlight::Scanner for `pattern` (the pattern the projector shows).
+  // Throws InvalidArgument for a bad rig, pattern or options.
+  Session(RigCalibration rig, PatternDescriptor pattern, SessionOptions options = {});
+  // Scans with `scan_function`; an empty one leaves scan() unavailable (InvalidState): such a
+  // session tracks against set_map() / build_map().
+  Session(RigCalibration rig, SessionOptions options, ScanFunction scan_function);
+  explicit Session(RigCalibration rig, SessionOptions options = {});
 
   // Scans `pattern_frame`, builds the map from the scan and `reference_frame` (same pose, pattern
   // off) and resets tracking. Returns the scan.
@@ -76,7 +84,7 @@ class Session {
  private:
   RigCalibration rig_;
   SessionOptions options_;
-  Scanner scanner_;
+  ScanFunction scan_function_;
   SurfaceMapStats map_stats_;
   std::unique_ptr<Tracker> tracker_;
 };
