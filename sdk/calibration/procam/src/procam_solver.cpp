@@ -243,6 +243,9 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
   bundle_options.point_sigma = options.board_point_sigma;
   bundle_options.distortion_coefficients = options.distortion_coefficients;
   const procam::BundleResult adjusted = procam::bundle_adjust(rig, bundle, bundle_options);
+  // calibrateCamera reports k3 even when it is fixed at 0: keep only the model's coefficients.
+  rig.camera.distortion.resize(static_cast<size_t>(options.distortion_coefficients));
+  rig.projector.distortion.resize(static_cast<size_t>(options.distortion_coefficients));
   result.stereo_rms_px = adjusted.stereo_rms_px;
   result.board_point_shift_rms = adjusted.point_shift_rms;
   timer.lap(result.timings, "bundle adjustment");
