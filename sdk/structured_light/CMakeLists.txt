@@ -47,3 +47,9 @@ if(TARGET gridlight_sim)
   target_compile_definitions(gridlight_sl_synthetic PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
   gridlight_set_warnings(gridlight_sl_synthetic)
 endif()
+
+if(TARGET gridlight_sim)
+  gridlight_add_benchmark(structured_light_benchmark
+    SOURCES bench/scan_benchmark.cpp
+    LINKS gridlight_structured_light gridlight_calibration gridlight_sim opencv_imgcodecs)
+endif()
