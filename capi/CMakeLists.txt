@@ -1,9 +1,10 @@
 # libgridlight: the stable C ABI, one shared library with the SDK linked in.
 add_library(gridlight_capi SHARED
-  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp)
+  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp)
 add_library(Gridlight::gridlight ALIAS gridlight_capi)
 set_target_properties(gridlight_capi PROPERTIES
   OUTPUT_NAME gridlight
+  EXPORT_NAME gridlight
   VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR}
   C_VISIBILITY_PRESET hidden
@@ -14,6 +15,8 @@ target_include_directories(gridlight_capi
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light gridlight_tracking opencv_imgproc)
+target_link_libraries(gridlight_capi PRIVATE opencv_imgcodecs)
+target_compile_definitions(gridlight_capi PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map -Wl,--no-undefined)
 gridlight_set_warnings(gridlight_capi)
 # Debug info in the C ABI's own objects lets abidiff compare struct layouts, not just symbols.

@@ -7,3 +7,13 @@ if(TARGET gridlight)
   add_test(NAME cli_reports_unbuilt_and_bad_usage
            COMMAND ${CMAKE_COMMAND} -DGRIDLIGHT=$<TARGET_FILE:gridlight> -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors_test.cmake)
 endif()
+
+# The C and Python samples, built against the installed library only.
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET gridlight_capi AND Python3_Interpreter_FOUND)
+  add_test(NAME samples_c_and_python_report_the_same_poses
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/samples -DPYTHON=${Python3_EXECUTABLE} -DFRAMES=3
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/samples_test.cmake)
+  set_tests_properties(samples_c_and_python_report_the_same_poses PROPERTIES TIMEOUT 900)
+endif()

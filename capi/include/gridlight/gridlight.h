@@ -261,6 +261,39 @@ GRIDLIGHT_API int32_t gridlight_session_reset(gridlight_session* session);
 GRIDLIGHT_API const char* gridlight_tracking_state_string(int32_t state);
 GRIDLIGHT_API const char* gridlight_tracking_reason_string(int32_t reason);
 
+
+/* ---- Virtual rig: frames with no hardware (for samples, tests and app development) -------- */
+
+typedef struct gridlight_virtual_rig gridlight_virtual_rig;
+
+typedef struct gridlight_virtual_rig_options {
+  uint32_t struct_size;
+  const char* scene_path; /* scene YAML (see docs); NULL: the embedded default scene */
+  const char* data_dir;   /* folder the scene's meshes and textures are relative to; NULL: built-in */
+  int32_t supersampling;  /* samples per pixel along each axis; 0: 2 */
+  float read_noise;       /* 8-bit levels; negative: the default (1.5) */
+  uint64_t seed;          /* noise seed; 0: 1 */
+} gridlight_virtual_rig_options;
+#define GRIDLIGHT_VIRTUAL_RIG_OPTIONS_INIT {sizeof(gridlight_virtual_rig_options), NULL, NULL, 0, -1.0f, 0}
+
+GRIDLIGHT_API int32_t gridlight_virtual_rig_create(const gridlight_rig* rig, const gridlight_virtual_rig_options* options,
+                                                   gridlight_virtual_rig** out_virtual_rig);
+GRIDLIGHT_API void gridlight_virtual_rig_destroy(gridlight_virtual_rig* virtual_rig);
+
+#define GRIDLIGHT_PROJECT_NOTHING 0 /* projector off: ambient light only */
+#define GRIDLIGHT_PROJECT_WHITE 1
+#define GRIDLIGHT_PROJECT_PATTERN 2 /* the colour grid (dense variant) */
+
+/* Renders the camera frame at `cam_from_world` (NULL: the scan-time pose, identity) with the
+ * projector showing `what`, as BGR8 into `bgr` (camera size, rows of `stride_bytes`). The
+ * projector stays where the rig put it at scan time. `frame_index` picks the noise. */
+GRIDLIGHT_API int32_t gridlight_virtual_rig_render(gridlight_virtual_rig* virtual_rig, int32_t what,
+                                                   const gridlight_pose* cam_from_world, uint64_t frame_index,
+                                                   uint8_t* bgr, size_t buffer_bytes, int32_t stride_bytes);
+
+/* Writes an image view to a file (PNG, JPEG, ... by extension). */
+GRIDLIGHT_API int32_t gridlight_image_write(const gridlight_image_view* image, const char* path);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

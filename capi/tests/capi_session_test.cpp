@@ -1,0 +1,202 @@
+// The session entry points of the C ABI on the virtual rig: scan, track, maps, and every error.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "gridlight/gridlight.h"
+#include "gridlight/sim/scene_file.hpp"
+#include "gridlight/sim/trajectory.hpp"
+#include "gridlight/structured_light/pattern.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace gridlight;
+
+std::string last_error() { return gridlight_last_error_message(); }
+
+gridlight_image_view view_of(const cv::Mat& bgr, double timestamp = 0.0) {
+  return {bgr.data, bgr.cols, bgr.rows, static_cast<int32_t>(bgr.step[0]), GRIDLIGHT_PIXEL_BGR8, timestamp};
+}
+
+// Frames rendered once for the whole suite: the virtual rig is the slow part.
+struct Frames {
+  cv::Mat pattern, reference;
+  std::vector<cv::Mat> sequence;
+  std::vector<RigidTransform> poses;
+};
+
+const Frames& frames() {
+  static const Frames f = [] {
+    Frames out;
+    const auto rig = sim::default_rig().rig;
+    const auto scene = sim::parse_scene(sim::default_scene_text(), "default", GRIDLIGHT_DATA_DIR);
+    sim::VirtualRigOptions o;
+    o.camera.supersampling = 2;
+    o.camera.read_noise = 1.0f;
+    o.projector.defocus_sigma_px = 0.5f;
+    const sim::VirtualRig vr(rig, scene.scene, o);
+    out.pattern = vr.render(render_pattern(make_pattern(rig.projector.image_size))).image;
+    const cv::Mat white(rig.projector.image_size, CV_8UC3, cv::Scalar::all(255));
+    out.reference = vr.render(white, {}, 1).image;
+    sim::OrbitOptions orbit;
+    orbit.frames = 4;
+    orbit.yaw_amplitude_rad = 0.05;
+    for (const auto& p : sim::orbit_trajectory({0, 0, 1050}, orbit)) {
+      out.sequence.push_back(vr.render(white, p.cam_from_world, rig.prj_from_cam, 10 + out.sequence.size()).image);
+      out.poses.push_back(p.cam_from_world);
+    }
+    return out;
+  }();
+  return f;
+}
+
+class CApiSession : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(gridlight_rig_create_default(&rig_), GRIDLIGHT_OK);
+    ASSERT_EQ(gridlight_session_create(rig_, nullptr, &session_), GRIDLIGHT_OK) << last_error();
+  }
+  void TearDown() override {
+    gridlight_session_destroy(session_);
+    gridlight_rig_destroy(rig_);
+  }
+  gridlight_rig* rig_ = nullptr;
+  gridlight_session* session_ = nullptr;
+};
+
+TEST_F(CApiSession, TrackBeforeScanIsAnInvalidState) {
+  gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+  const gridlight_image_view v = view_of(frames().reference);
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_STATE);
+  EXPECT_FALSE(last_error().empty());
+}
+
+TEST_F(CApiSession, ScansTracksAndExports) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  gridlight_scan* scan = nullptr;
+  ASSERT_EQ(gridlight_session_scan(session_, &p, &ref, nullptr, &scan), GRIDLIGHT_OK) << last_error();
+  gridlight_scan_info info = GRIDLIGHT_SCAN_INFO_INIT;
+  ASSERT_EQ(gridlight_scan_get_info(scan, &info), GRIDLIGHT_OK);
+  EXPECT_GT(info.decoded, 500);
+  EXPECT_GT(info.triangulated, 500);
+  EXPECT_GT(info.map_points, 30);
+  const fs::path ply = fs::temp_directory_path() / "gridlight-capi-scan.ply";
+  EXPECT_EQ(gridlight_scan_export_ply(scan, ply.c_str(), GRIDLIGHT_PLY_MESH), GRIDLIGHT_OK) << last_error();
+  EXPECT_GT(fs::file_size(ply), 1000u);
+  EXPECT_EQ(gridlight_scan_export_ply(scan, ply.c_str(), 7), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  fs::remove(ply);
+  gridlight_scan_destroy(scan);
+
+  int posed = 0;
+  for (size_t i = 0; i < frames().sequence.size(); ++i) {
+    const gridlight_image_view v = view_of(frames().sequence[i], 0.1 * i);
+    gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+    ASSERT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_OK) << last_error();
+    EXPECT_DOUBLE_EQ(r.timestamp, 0.1 * i);
+    if (!r.has_pose) continue;
+    ++posed;
+    cv::Matx33d R;
+    for (int k = 0; k < 9; ++k) R.val[k] = r.cam_from_world.rotation[k];
+    EXPECT_LT(rotation_angle_between(R, frames().poses[i].R) * 180 / CV_PI, 1.0) << "frame " << i;
+  }
+  EXPECT_GE(posed, 3);
+}
+
+TEST_F(CApiSession, BadFramesAndStructsAreRefused) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  ASSERT_EQ(gridlight_session_scan(session_, &p, &ref, nullptr, nullptr), GRIDLIGHT_OK) << last_error();
+  gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+  cv::Mat small(240, 320, CV_8UC3, cv::Scalar::all(0));
+  const gridlight_image_view wrong_size = view_of(small);
+  EXPECT_EQ(gridlight_session_track(session_, &wrong_size, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_image_view short_stride = view_of(frames().reference);
+  short_stride.stride_bytes = 10;
+  EXPECT_EQ(gridlight_session_track(session_, &short_stride, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("stride_bytes"), std::string::npos) << last_error();
+  gridlight_image_view bad_format = view_of(frames().reference);
+  bad_format.pixel_format = 99;
+  EXPECT_EQ(gridlight_session_track(session_, &bad_format, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_image_view null_data = view_of(frames().reference);
+  null_data.data = nullptr;
+  EXPECT_EQ(gridlight_session_track(session_, &null_data, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_image_view giant = view_of(frames().reference);
+  giant.width = 100000;
+  EXPECT_EQ(gridlight_session_track(session_, &giant, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_image_view nan_time = view_of(frames().reference, std::nan(""));
+  EXPECT_EQ(gridlight_session_track(session_, &nan_time, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_session_track(session_, nullptr, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  const gridlight_image_view ok = view_of(frames().reference);
+  EXPECT_EQ(gridlight_session_track(nullptr, &ok, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_session_track(session_, &ok, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_frame_result tiny{};
+  tiny.struct_size = 4;
+  EXPECT_EQ(gridlight_session_track(session_, &ok, &tiny), GRIDLIGHT_ERROR_STRUCT_SIZE);
+  // A grey frame of the right size is fine: tracked (or not) with a state and a reason.
+  cv::Mat grey;
+  cv::cvtColor(frames().reference, grey, cv::COLOR_BGR2GRAY);
+  const gridlight_image_view g = {grey.data, grey.cols, grey.rows, static_cast<int32_t>(grey.step[0]), GRIDLIGHT_PIXEL_GRAY8, 0};
+  EXPECT_EQ(gridlight_session_track(session_, &g, &r), GRIDLIGHT_OK) << last_error();
+  EXPECT_STRNE(gridlight_tracking_state_string(r.state), "unknown state");
+  EXPECT_STRNE(gridlight_tracking_reason_string(r.reason), "unknown reason");
+}
+
+TEST_F(CApiSession, CancelledScanLeavesTheSessionAsItWas) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  gridlight_scan_options o = GRIDLIGHT_SCAN_OPTIONS_INIT;
+  o.progress = [](float fraction, const char*, void*) -> int32_t { return fraction >= 0.5f ? 1 : 0; };
+  gridlight_scan* scan = reinterpret_cast<gridlight_scan*>(0x1);
+  EXPECT_EQ(gridlight_session_scan(session_, &p, &ref, &o, &scan), GRIDLIGHT_ERROR_CANCELLED);
+  EXPECT_EQ(scan, nullptr);
+  gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+  EXPECT_EQ(gridlight_session_track(session_, &ref, &r), GRIDLIGHT_ERROR_INVALID_STATE);  // still no map
+}
+
+TEST_F(CApiSession, MapsSaveAndLoadAndCorruptFilesAreFileErrors) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  EXPECT_EQ(gridlight_session_save_map(session_, "/tmp/x.map"), GRIDLIGHT_ERROR_INVALID_STATE);
+  ASSERT_EQ(gridlight_session_scan(session_, &p, &ref, nullptr, nullptr), GRIDLIGHT_OK) << last_error();
+  const fs::path map = fs::temp_directory_path() / "gridlight-capi.map.yml.gz";
+  ASSERT_EQ(gridlight_session_save_map(session_, map.c_str()), GRIDLIGHT_OK) << last_error();
+  gridlight_session* other = nullptr;
+  ASSERT_EQ(gridlight_session_create(rig_, nullptr, &other), GRIDLIGHT_OK);
+  ASSERT_EQ(gridlight_session_load_map(other, map.c_str()), GRIDLIGHT_OK) << last_error();
+  gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+  EXPECT_EQ(gridlight_session_track(other, &ref, &r), GRIDLIGHT_OK) << last_error();
+  EXPECT_EQ(r.has_pose, 1);
+  const fs::path corrupt = fs::temp_directory_path() / "gridlight-capi-corrupt.yml";
+  { std::ofstream(corrupt) << "%YAML:1.0\n---\nfoo: [1, 2\n"; }
+  EXPECT_EQ(gridlight_session_load_map(other, corrupt.c_str()), GRIDLIGHT_ERROR_FILE);
+  EXPECT_EQ(gridlight_session_load_map(other, "/nonexistent.map"), GRIDLIGHT_ERROR_FILE);
+  gridlight_session_destroy(other);
+  fs::remove(map);
+  fs::remove(corrupt);
+}
+
+TEST(CApiSessionCreate, OptionsAreValidated) {
+  gridlight_rig* rig = nullptr;
+  ASSERT_EQ(gridlight_rig_create_default(&rig), GRIDLIGHT_OK);
+  gridlight_session* s = nullptr;
+  gridlight_session_options o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.ratio_test = 1.5f;
+  EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.use_klt = 5;
+  EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.canvas_width = 10;
+  EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_session_create(nullptr, nullptr, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_session_create(rig, nullptr, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(s, nullptr);
+  gridlight_session_destroy(nullptr);
+  gridlight_scan_destroy(nullptr);
+  gridlight_rig_destroy(rig);
+}
+
+}  // namespace
