@@ -8,3 +8,17 @@ gridlight_add_test(renderer_geometry_test
   SOURCES geometry_test.cpp
   LINKS gridlight_renderer_test_support opencv_calib3d
   TIMEOUT 120)
+
+gridlight_add_test(renderer_platform_test
+  SOURCES platform_test.cpp
+  LINKS gridlight_renderer_test_support
+  TIMEOUT 120)
+# Tests the backend fallback logic directly, so it sees the private header.
+if(TARGET renderer_platform_test)
+  target_include_directories(renderer_platform_test PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+endif()
+
+gridlight_add_test(renderer_errors_test
+  SOURCES errors_test.cpp
+  LINKS gridlight_renderer_test_support
+  TIMEOUT 120)
