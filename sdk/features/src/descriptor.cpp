@@ -1,8 +1,11 @@
 #include "descriptor.hpp"
 
 #include <array>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
+#include "subpixel_sums.hpp"
 #include "surf_geometry.hpp"
 
 namespace gridlight::surf_detail {
@@ -31,106 +34,188 @@ const WeightTable& weights() {
   return table;
 }
 
-// Per sub-region sums: 4 for the standard descriptor, 8 for the extended one.
+// Adds one row of 20 wavelet responses (du, dv) to the sums of the 4 sub-regions it crosses:
+// (sum du, sum dv, sum |du|, sum |dv|), or for the extended descriptor the sums of du and |du| split
+// by the sign of dv and those of dv and |dv| split by the sign of du.
 template <bool Extended>
-struct RegionSums {
-  static constexpr int kValues = Extended ? 8 : 4;
-  float v[kValues] = {};
-  void add(float du, float dv) {
-    if constexpr (!Extended) {
-      v[0] += du;
-      v[1] += dv;
-      v[2] += std::abs(du);
-      v[3] += std::abs(dv);
-    } else {
-      const int i = dv < 0.f ? 0 : 2;
-      v[i] += du;
-      v[i + 1] += std::abs(du);
-      const int j = du < 0.f ? 4 : 6;
-      v[j] += dv;
-      v[j + 1] += std::abs(dv);
+void accumulate_row(const float* du, const float* dv, float* sums) {
+  constexpr int kValues = Extended ? 8 : 4;
+  for (int r = 0; r < kRegions; ++r) {
+    float acc[kValues] = {};
+    for (int k = r * kPerRegion; k < (r + 1) * kPerRegion; ++k) {
+      const float u = du[k], v = dv[k], au = std::abs(u), av = std::abs(v);
+      if constexpr (!Extended) {
+        acc[0] += u;
+        acc[1] += v;
+        acc[2] += au;
+        acc[3] += av;
+      } else {
+        const bool v_negative = v < 0.f, u_negative = u < 0.f;
+        acc[0] += v_negative ? u : 0.f;
+        acc[1] += v_negative ? au : 0.f;
+        acc[2] += v_negative ? 0.f : u;
+        acc[3] += v_negative ? 0.f : au;
+        acc[4] += u_negative ? v : 0.f;
+        acc[5] += u_negative ? av : 0.f;
+        acc[6] += u_negative ? 0.f : v;
+        acc[7] += u_negative ? 0.f : av;
+      }
     }
+    for (int i = 0; i < kValues; ++i) sums[r * kValues + i] += acc[i];
   }
+}
+
+// The window is first resampled into a (20 + 1) x (20 + 1) patch on the keypoint's frame: cell
+// (k, m) is the sum of the image over a box of side ~s centred at frame point ((k - 10) s,
+// (m - 10) s), taken at sub-pixel position (bilinear in the integral image, i.e. the exact area
+// sum of the pixel grid shifted by the fraction). The Haar responses of side 2s at the 20 x 20
+// samples ((k - 9.5) s, (m - 9.5) s) are then 2x2 differences of the patch, already in the
+// keypoint's frame: a rotated wavelet rather than an axis-aligned one turned afterwards, and 441
+// box sums instead of 400 wavelet pairs.
+constexpr int kPatch = kSamples + 1;
+
+// Cells outside the image are NaN, so that every wavelet touching one is NaN and is dropped.
+struct Patch {
+  float value[kPatch * kPatch];
 };
 
-template <bool Extended, bool CheckBounds>
-void describe_one(const IntegralImage& ii, const cv::KeyPoint& kp, bool upright, float* out) {
-  const float s = std::max(0.5f, scale_of_size(kp.size));
-  const int w = haar_side(2.f * s);
-  const float corner = 0.5f * static_cast<float>(w - 1);
-  const float theta = upright ? 0.f : kp.angle * static_cast<float>(CV_PI / 180.0);
-  const float c = upright ? 1.f : std::cos(theta), sn = upright ? 0.f : std::sin(theta);
-  // Frame axes in image pixels per sample step: u (columns k) and v (rows m).
+template <bool CheckBounds>
+void sample_patch(const IntegralImage& ii, const BoxImages& boxes, const cv::KeyPoint& kp, float s, float c, float sn,
+                  Patch& patch) {
+  const int b = patch_box_side(s);
+  const float* box_image = b <= BoxImages::kMaxSide && !boxes.image[b].empty() ? boxes.image[b].data() : nullptr;
+  const std::ptrdiff_t box_stride = boxes.width;
+  const float corner = 0.5f * static_cast<float>(b - 1);
   const float ux = c * s, uy = sn * s, vx = -sn * s, vy = c * s;
-  const float x_first = kp.pt.x - corner - 9.5f * (ux + vx);
-  const float y_first = kp.pt.y - corner - 9.5f * (uy + vy);
-  const int max_x = ii.width - w, max_y = ii.height - w;
-  const WeightTable& g = weights();
-
-  RegionSums<Extended> regions[kRegions * kRegions];
-  for (int m = 0; m < kSamples; ++m) {
-    float px = x_first + static_cast<float>(m) * vx;
-    float py = y_first + static_cast<float>(m) * vy;
-    RegionSums<Extended>* row_regions = regions + (m / kPerRegion) * kRegions;
-    const float* g_row = g.data() + m * kSamples;
-    for (int k = 0; k < kSamples; ++k, px += ux, py += uy) {
+  const float x_first = kp.pt.x - corner - 10.f * (ux + vx);
+  const float y_first = kp.pt.y - corner - 10.f * (uy + vy);
+  const int max_x = ii.width - b - 1, max_y = ii.height - b - 1;
+  for (int m = 0; m < kPatch; ++m) {
+    const float row_x = x_first + static_cast<float>(m) * vx;
+    const float row_y = y_first + static_cast<float>(m) * vy;
+    float* out = patch.value + m * kPatch;
+    int k = 0;
+#if defined(__SSE2__)
+    // Inside the image (no checks needed), four cells at a time.
+    if (!CheckBounds) {
+      const __m128 lanes = _mm_setr_ps(0.f, 1.f, 2.f, 3.f);
+      for (; k + 4 <= kPatch; k += 4) {
+        const __m128 kk = _mm_add_ps(_mm_set1_ps(static_cast<float>(k)), lanes);
+        const __m128 px = _mm_add_ps(_mm_set1_ps(row_x), _mm_mul_ps(kk, _mm_set1_ps(ux)));
+        const __m128 py = _mm_add_ps(_mm_set1_ps(row_y), _mm_mul_ps(kk, _mm_set1_ps(uy)));
+        const Shift4 s4 = shift4_of(px, py);
+        __m128 q[4];
+        for (int j = 0; j < 4; ++j)
+          q[j] = box_image ? box_quad(box_image, box_stride, s4.x0[j], s4.y0[j]) : box_quad(ii, s4.x0[j], s4.y0[j], b);
+        _mm_storeu_ps(out + k, blend4(s4, q[0], q[1], q[2], q[3]));
+      }
+    }
+#endif
+    for (; k < kPatch; ++k) {
+      const float px = row_x + static_cast<float>(k) * ux, py = row_y + static_cast<float>(k) * uy;
       const int x0 = cvFloor(px), y0 = cvFloor(py);
-      if (CheckBounds && (x0 < 0 || y0 < 0 || x0 >= max_x || y0 >= max_y)) continue;
-      const float ax = px - static_cast<float>(x0), ay = py - static_cast<float>(y0);
-      std::int32_t dx00, dy00, dx10, dy10, dx01, dy01, dx11, dy11;
-      haar_pair(ii, x0, y0, w, dx00, dy00);
-      haar_pair(ii, x0 + 1, y0, w, dx10, dy10);
-      haar_pair(ii, x0, y0 + 1, w, dx01, dy01);
-      haar_pair(ii, x0 + 1, y0 + 1, w, dx11, dy11);
-      const float w00 = (1.f - ax) * (1.f - ay), w10 = ax * (1.f - ay), w01 = (1.f - ax) * ay, w11 = ax * ay;
-      const float fx = w00 * dx00 + w10 * dx10 + w01 * dx01 + w11 * dx11;
-      const float fy = w00 * dy00 + w10 * dy10 + w01 * dy01 + w11 * dy11;
-      // Responses of the axis-aligned wavelets, turned into the keypoint's frame.
-      const float du = g_row[k] * (c * fx + sn * fy);
-      const float dv = g_row[k] * (-sn * fx + c * fy);
-      row_regions[k / kPerRegion].add(du, dv);
+      if (CheckBounds && (x0 < 0 || y0 < 0 || x0 > max_x || y0 > max_y)) {
+        out[k] = std::numeric_limits<float>::quiet_NaN();
+        continue;
+      }
+      const Shift shift = shift_of(px, py, x0, y0);
+      out[k] = box_image ? box_sum_subpixel(box_image, box_stride, shift) : box_sum_subpixel(ii, shift, b);
     }
   }
-  constexpr int kValues = RegionSums<Extended>::kValues;
-  float norm2 = 0.f;
-  for (int r = 0; r < kRegions * kRegions; ++r)
-    for (int i = 0; i < kValues; ++i) {
-      out[r * kValues + i] = regions[r].v[i];
-      norm2 += regions[r].v[i] * regions[r].v[i];
+}
+
+template <bool Extended, bool CheckBounds>
+void describe_one(const IntegralImage& ii, const BoxImages& boxes, const cv::KeyPoint& kp, bool upright, float* out) {
+  const float s = std::max(0.5f, scale_of_size(kp.size));
+  const float theta = upright ? 0.f : kp.angle * static_cast<float>(CV_PI / 180.0);
+  const float c = upright ? 1.f : std::cos(theta), sn = upright ? 0.f : std::sin(theta);
+  Patch patch;
+  sample_patch<CheckBounds>(ii, boxes, kp, s, c, sn, patch);
+  const WeightTable& g = weights();
+
+  constexpr int kValues = Extended ? 8 : 4;
+  constexpr int kLength = kRegions * kRegions * kValues;
+  std::fill(out, out + kLength, 0.f);
+  for (int m = 0; m < kSamples; ++m) {
+    const float* p0 = patch.value + m * kPatch;
+    const float* p1 = p0 + kPatch;
+    const float* g_row = g.data() + m * kSamples;
+    alignas(16) float du[kSamples], dv[kSamples];
+    for (int k = 0; k < kSamples; ++k) {
+      du[k] = g_row[k] * ((p0[k + 1] + p1[k + 1]) - (p0[k] + p1[k]));
+      dv[k] = g_row[k] * ((p1[k] + p1[k + 1]) - (p0[k] + p0[k + 1]));
     }
+    if (CheckBounds) {
+      // Samples whose wavelet leaves the image would respond to the border: they count nothing.
+      for (int k = 0; k < kSamples; ++k) {
+        du[k] = du[k] == du[k] ? du[k] : 0.f;
+        dv[k] = dv[k] == dv[k] ? dv[k] : 0.f;
+      }
+    }
+    accumulate_row<Extended>(du, dv, out + (m / kPerRegion) * kRegions * kValues);
+  }
+  float norm2 = 0.f;
+  for (int i = 0; i < kLength; ++i) norm2 += out[i] * out[i];
   if (norm2 > 0.f) {
     const float inv = 1.f / std::sqrt(norm2);
-    for (int i = 0; i < kRegions * kRegions * kValues; ++i) out[i] *= inv;
+    for (int i = 0; i < kLength; ++i) out[i] *= inv;
   }
 }
 
 template <bool Extended>
 void describe_range(const IntegralImage& ii, const std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
-                    std::size_t end, bool upright, cv::Mat& descriptors) {
+                    std::size_t end, bool upright, const BoxImages& boxes, cv::Mat& descriptors) {
   for (std::size_t i = begin; i < end; ++i) {
     const cv::KeyPoint& kp = keypoints[i];
     float* out = descriptors.ptr<float>(static_cast<int>(i));
     const float s = std::max(0.5f, scale_of_size(kp.size));
     // Farthest any wavelet pixel can be from the centre: half-diagonal of the window plus a wavelet.
-    const float reach = 9.5f * 1.4143f * s + 2.f * s + 3.f;
+    const float reach = 10.f * 1.4143f * s + s + 3.f;
     const bool inside = kp.pt.x - reach >= 0.f && kp.pt.y - reach >= 0.f &&
                         kp.pt.x + reach <= static_cast<float>(ii.width - 1) &&
                         kp.pt.y + reach <= static_cast<float>(ii.height - 1);
     if (inside)
-      describe_one<Extended, false>(ii, kp, upright, out);
+      describe_one<Extended, false>(ii, boxes, kp, upright, out);
     else
-      describe_one<Extended, true>(ii, kp, upright, out);
+      describe_one<Extended, true>(ii, boxes, kp, upright, out);
   }
 }
 
 }  // namespace
 
 void describe_keypoints(const IntegralImage& ii, const std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
-                        std::size_t end, bool extended, bool upright, cv::Mat& descriptors) {
+                        std::size_t end, bool extended, bool upright, const BoxImages& boxes, cv::Mat& descriptors) {
   if (extended)
-    describe_range<true>(ii, keypoints, begin, end, upright, descriptors);
+    describe_range<true>(ii, keypoints, begin, end, upright, boxes, descriptors);
   else
-    describe_range<false>(ii, keypoints, begin, end, upright, descriptors);
+    describe_range<false>(ii, keypoints, begin, end, upright, boxes, descriptors);
+}
+
+void prepare_box_images(const IntegralImage& ii, const std::vector<cv::KeyPoint>& keypoints, BoxImages& out) {
+  // An image costs about as much as describing this many keypoints with the integral image.
+  constexpr int kWorthwhile = 128;
+  int uses[BoxImages::kMaxSide + 1] = {};
+  for (const cv::KeyPoint& kp : keypoints) {
+    const int b = patch_box_side(std::max(0.5f, scale_of_size(kp.size)));
+    if (b <= BoxImages::kMaxSide) ++uses[b];
+  }
+  out.width = ii.width;
+  for (int b = 1; b <= BoxImages::kMaxSide; ++b) {
+    std::vector<float>& image = out.image[b];
+    if (uses[b] < kWorthwhile || ii.width < b || ii.height < b) {
+      image.clear();
+      continue;
+    }
+    const int rows = ii.height - b + 1, cols = ii.width - b + 1;
+    image.resize(static_cast<std::size_t>(rows) * ii.width);
+    for (int y = 0; y < rows; ++y) {
+      const std::uint32_t* top = ii.row(y);
+      const std::uint32_t* bottom = ii.row(y + b);
+      float* dst = image.data() + static_cast<std::ptrdiff_t>(y) * ii.width;
+      for (int x = 0; x < cols; ++x)
+        dst[x] = static_cast<float>(static_cast<std::int32_t>(bottom[x + b] - bottom[x] - top[x + b] + top[x]));
+    }
+  }
 }
 
 }  // namespace gridlight::surf_detail

@@ -56,8 +56,8 @@ float hessian_at(const IntegralImage& ii, const FilterShape& f, int x, int y, fl
   return fxx * fyy - kDxyWeightSquared * fxy * fxy;
 }
 
-// Fills rows [y_begin, y_end) of a response map as wide as the integral image. Cells where the
-// filter does not fit are 0. The inner loop reads 32 integral entries at fixed offsets from the
+// Fills rows [y_begin, y_end) of a response map as wide as the integral image, where the filter
+// fits; other cells are left untouched (find_maxima's margins never read them). The inner loop reads 32 integral entries at fixed offsets from the
 // centre column and is written so that GCC vectorises it (independent iterations, no branches).
 void hessian_rows(const IntegralImage& ii, const FilterShape& f, int y_begin, int y_end, float* map) {
   const int width = ii.width;
@@ -65,12 +65,7 @@ void hessian_rows(const IntegralImage& ii, const FilterShape& f, int y_begin, in
   const int x_begin = h, x_end = width - h;  // centres whose filter fits
   for (int y = y_begin; y < y_end; ++y) {
     float* out = map + static_cast<std::ptrdiff_t>(y) * width;
-    if (y < h || y >= ii.height - h || x_end <= x_begin) {
-      std::fill(out, out + width, 0.f);
-      continue;
-    }
-    std::fill(out, out + x_begin, 0.f);
-    std::fill(out + std::max(x_begin, x_end), out + width, 0.f);
+    if (y < h || y >= ii.height - h || x_end <= x_begin) continue;
     // Dyy rows: whole column and middle lobe; columns x - l + 1 .. x + l.
     const std::uint32_t* yw0 = ii.row(y - h);
     const std::uint32_t* yw1 = ii.row(y + h + 1);
@@ -130,10 +125,13 @@ bool refine(const float cube[3][3][3], double offset[3]) {
   return true;
 }
 
-// Extrema whose fitted offset moves further than this (in samples / layers) are poorly localised
-// and dropped. 0.5 would keep only fits inside the cell but loses a sixth of the good keypoints;
-// 0.8 was the best trade on the Oxford pairs (docs/features.md).
-constexpr double kMaxOffset = 0.8;
+// Extrema whose fitted offset moves further than this are poorly localised and dropped. 0.5 would
+// keep only fits inside the sampled cell but loses a sixth of the good keypoints. From octave 1 on a
+// sample spans 2^o pixels, so the same fraction is a larger error in pixels, where the protocol
+// (and a tracker) measures it: the limit is tighter there. Both were set on the Oxford pairs
+// (docs/features.md).
+constexpr double kMaxOffsetOctave0 = 0.9;     // x, y in samples, and the scale in layers
+constexpr double kMaxOffsetHigherOctaves = 0.6;  // x, y in samples
 
 struct OctaveContext {
   const IntegralImage* ii;
@@ -176,6 +174,15 @@ void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, st
     const float* row = above + width;
     const float* below = row + width;
     for (int x = x_begin; x < x_end; ++x) {
+      // Almost every response is below the threshold: test blocks of 8 in one vectorised pass.
+      if (x + 8 <= x_end) {
+        bool any = false;
+        for (int k = 0; k < 8; ++k) any |= row[x + k] > threshold;
+        if (!any) {
+          x += 7;
+          continue;
+        }
+      }
       const float v = row[x];
       if (!(v > threshold)) continue;
       if (!(v > row[x - 1] && v > row[x + 1] && v > above[x - 1] && v > above[x] && v > above[x + 1] &&
@@ -197,7 +204,9 @@ void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, st
         for (int i = 0; i < 3; ++i) cube[1][j][i] = map[(y + j - 1) * static_cast<std::ptrdiff_t>(width) + x + i - 1];
       double offset[3];
       if (!refine(cube, offset)) continue;
-      if (std::abs(offset[0]) > kMaxOffset || std::abs(offset[1]) > kMaxOffset || std::abs(offset[2]) > kMaxOffset)
+      const double max_shift = ctx.octave == 0 ? kMaxOffsetOctave0 : kMaxOffsetHigherOctaves;
+      if (std::abs(offset[0]) > max_shift || std::abs(offset[1]) > max_shift ||
+          std::abs(offset[2]) > kMaxOffsetOctave0)
         continue;
       float trace = 0.f;
       hessian_at(ii, shape_of(ctx.octave, layer), x, y, &trace);

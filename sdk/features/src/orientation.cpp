@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 
+#include "subpixel_sums.hpp"
 #include "surf_geometry.hpp"
 
 namespace gridlight::surf_detail {
@@ -15,50 +16,93 @@ constexpr float kSigma = 2.5f;
 constexpr int kBinDegrees = 5;       // the 60-degree window slides in 5-degree steps
 constexpr int kBins = 360 / kBinDegrees;
 constexpr int kWindowBins = 60 / kBinDegrees;
+constexpr int kMaxSamples = (2 * kRadius + 1) * (2 * kRadius + 1);
 
-struct Sample {
-  int i, j;      // offset in units of s
-  float weight;  // Gaussian weight
+// The disc's sample offsets (units of s) and Gaussian weights, the same for every keypoint.
+struct Disc {
+  int count = 0;
+  alignas(16) float i[kMaxSamples];
+  alignas(16) float j[kMaxSamples];
+  alignas(16) float weight[kMaxSamples];
 };
 
-// The disc's sample offsets and weights do not depend on the keypoint: computed once.
-const std::vector<Sample>& disc() {
-  static const std::vector<Sample> samples = [] {
-    std::vector<Sample> out;
+const Disc& disc() {
+  static const Disc samples = [] {
+    Disc d;
     for (int j = -kRadius; j <= kRadius; ++j)
       for (int i = -kRadius; i <= kRadius; ++i)
-        if (i * i + j * j <= kRadius * kRadius)
-          out.push_back({i, j, std::exp(-static_cast<float>(i * i + j * j) / (2.f * kSigma * kSigma))});
-    return out;
+        if (i * i + j * j <= kRadius * kRadius) {
+          d.i[d.count] = static_cast<float>(i);
+          d.j[d.count] = static_cast<float>(j);
+          d.weight[d.count] = std::exp(-static_cast<float>(i * i + j * j) / (2.f * kSigma * kSigma));
+          ++d.count;
+        }
+    return d;
   }();
   return samples;
 }
 
+// Histogram bin (5 degrees wide) of the direction of (x, y). Branch-free so that the loop over the
+// disc vectorises: octant reduction, then a minimax polynomial for atan on [0, 1] (error ~1e-5 rad).
+inline int direction_bin(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
+  const float a = lo / std::max(hi, 1e-30f);
+  const float a2 = a * a;
+  float r = ((-0.0464964749f * a2 + 0.15931422f) * a2 - 0.327622764f) * a2 * a + a;
+  r = ay > ax ? 1.57079637f - r : r;
+  r = x < 0.f ? 3.14159274f - r : r;
+  r = y < 0.f ? 6.28318548f - r : r;
+  const int bin = static_cast<int>(r * (57.2957795f / kBinDegrees));
+  return bin < kBins ? bin : kBins - 1;
+}
+
+template <bool CheckBounds>
 float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
+  const Disc& d = disc();
   const float s = scale_of_size(kp.size);
   const int w = haar_side(4.f * s);
   const float corner = 0.5f * static_cast<float>(w - 1);  // from a wavelet's centre to its top-left
-  std::array<float, kBins> sum_x{}, sum_y{};
   const float cx = kp.pt.x - corner, cy = kp.pt.y - corner;
   const int max_x = ii.width - w, max_y = ii.height - w;
-  for (const Sample& sample : disc()) {
-    const float px = cx + static_cast<float>(sample.i) * s, py = cy + static_cast<float>(sample.j) * s;
+  alignas(16) float gx[kMaxSamples], gy[kMaxSamples];
+  int k = 0;
+#if defined(__SSE2__)
+  // Inside the image (no checks needed), four samples at a time.
+  if (!CheckBounds) {
+    const __m128 vs = _mm_set1_ps(s), vcx = _mm_set1_ps(cx), vcy = _mm_set1_ps(cy);
+    for (; k + 4 <= d.count; k += 4) {
+      const __m128 px = _mm_add_ps(vcx, _mm_mul_ps(_mm_load_ps(d.i + k), vs));
+      const __m128 py = _mm_add_ps(vcy, _mm_mul_ps(_mm_load_ps(d.j + k), vs));
+      const Shift4 s4 = shift4_of(px, py);
+      __m128 qx[4], qy[4];
+      for (int j = 0; j < 4; ++j) haar_quads(ii, s4.x0[j], s4.y0[j], w, qx[j], qy[j]);
+      const __m128 weight = _mm_load_ps(d.weight + k);
+      _mm_store_ps(gx + k, _mm_mul_ps(weight, blend4(s4, qx[0], qx[1], qx[2], qx[3])));
+      _mm_store_ps(gy + k, _mm_mul_ps(weight, blend4(s4, qy[0], qy[1], qy[2], qy[3])));
+    }
+  }
+#endif
+  for (; k < d.count; ++k) {
+    const float px = cx + d.i[k] * s, py = cy + d.j[k] * s;
     const int x0 = cvFloor(px), y0 = cvFloor(py);
-    // Wavelets that leave the image would respond to the border, not to the content: skipped.
-    if (x0 < 0 || y0 < 0 || x0 >= max_x || y0 >= max_y) continue;
-    const float ax = px - static_cast<float>(x0), ay = py - static_cast<float>(y0);
-    std::int32_t dx00, dy00, dx10, dy10, dx01, dy01, dx11, dy11;
-    haar_pair(ii, x0, y0, w, dx00, dy00);
-    haar_pair(ii, x0 + 1, y0, w, dx10, dy10);
-    haar_pair(ii, x0, y0 + 1, w, dx01, dy01);
-    haar_pair(ii, x0 + 1, y0 + 1, w, dx11, dy11);
-    const float w00 = (1.f - ax) * (1.f - ay), w10 = ax * (1.f - ay), w01 = (1.f - ax) * ay, w11 = ax * ay;
-    const float gx = sample.weight * (w00 * dx00 + w10 * dx10 + w01 * dx01 + w11 * dx11);
-    const float gy = sample.weight * (w00 * dy00 + w10 * dy10 + w01 * dy01 + w11 * dy11);
-    if (gx == 0.f && gy == 0.f) continue;
-    const int bin = std::min(kBins - 1, static_cast<int>(fast_atan2_degrees(gy, gx) * (1.f / kBinDegrees)));
-    sum_x[bin] += gx;
-    sum_y[bin] += gy;
+    // Wavelets that leave the image would respond to the border, not to the content: they count
+    // nothing (a zero vector adds nothing to any window).
+    if (CheckBounds && (x0 < 0 || y0 < 0 || x0 >= max_x || y0 >= max_y)) {
+      gx[k] = gy[k] = 0.f;
+      continue;
+    }
+    float dx, dy;
+    haar_pair_subpixel(ii, shift_of(px, py, x0, y0), w, dx, dy);
+    gx[k] = d.weight[k] * dx;
+    gy[k] = d.weight[k] * dy;
+  }
+  int bins[kMaxSamples];
+  for (int k = 0; k < d.count; ++k) bins[k] = direction_bin(gy[k], gx[k]);
+  std::array<float, kBins> sum_x{}, sum_y{};
+  for (int k = 0; k < d.count; ++k) {
+    sum_x[bins[k]] += gx[k];
+    sum_y[bins[k]] += gy[k];
   }
   // Sliding window as a running sum over the circular histogram.
   float wx = 0.f, wy = 0.f;
@@ -88,24 +132,30 @@ float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
 }  // namespace
 
 float fast_atan2_degrees(float y, float x) {
+  if (x == 0.f && y == 0.f) return 0.f;
   const float ax = std::abs(x), ay = std::abs(y);
-  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
-  if (hi == 0.f) return 0.f;
-  const float a = lo / hi;
+  const float a = std::min(ax, ay) / std::max(ax, ay);
   const float a2 = a * a;
-  // Minimax polynomial for atan on [0, 1], max error about 1e-5 rad.
   float r = ((-0.0464964749f * a2 + 0.15931422f) * a2 - 0.327622764f) * a2 * a + a;
   if (ay > ax) r = 1.57079637f - r;
   if (x < 0.f) r = 3.14159274f - r;
   if (y < 0.f) r = 6.28318548f - r;
-  float degrees = r * 57.2957795f;
-  if (degrees >= 360.f) degrees = 0.f;
-  return degrees;
+  const float degrees = r * 57.2957795f;
+  return degrees >= 360.f ? 0.f : degrees;
 }
 
 void assign_orientations(const IntegralImage& ii, std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
                          std::size_t end) {
-  for (std::size_t k = begin; k < end; ++k) keypoints[k].angle = orientation_of(ii, keypoints[k]);
+  for (std::size_t k = begin; k < end; ++k) {
+    cv::KeyPoint& kp = keypoints[k];
+    const float s = scale_of_size(kp.size);
+    // Farthest pixel a wavelet can touch: the disc radius plus a whole wavelet (side 4s, rounded).
+    const float reach = static_cast<float>(kRadius) * s + 4.f * s + 3.f;
+    const bool inside = kp.pt.x - reach >= 0.f && kp.pt.y - reach >= 0.f &&
+                        kp.pt.x + reach <= static_cast<float>(ii.width - 1) &&
+                        kp.pt.y + reach <= static_cast<float>(ii.height - 1);
+    kp.angle = inside ? orientation_of<false>(ii, kp) : orientation_of<true>(ii, kp);
+  }
 }
 
 }  // namespace gridlight::surf_detail

@@ -20,6 +20,7 @@ struct Surf::Workspace {
   cv::Mat grey;
   surf_detail::IntegralImage integral;
   surf_detail::DetectorWorkspace detector;
+  surf_detail::BoxImages boxes;
 };
 
 namespace {
@@ -187,11 +188,13 @@ void Surf::detectAndCompute(cv::InputArray image_in, cv::InputArray mask_in, std
   }
 
   if (want_descriptors) {
+    surf_detail::prepare_box_images(integral, keypoints, workspace_->boxes);
     descriptors.create(static_cast<int>(n), descriptorSize(), CV_32F);
     cv::Mat out = descriptors.getMat();
     surf_detail::parallel_chunks(n_chunks, options_.threads, [&](int chunk) {
       const auto [begin, end] = chunk_range(chunk);
-      surf_detail::describe_keypoints(integral, keypoints, begin, end, options_.extended, options_.upright, out);
+      surf_detail::describe_keypoints(integral, keypoints, begin, end, options_.extended, options_.upright,
+                                      workspace_->boxes, out);
     });
     timer.lap(stats_.timings, "describe");
   }

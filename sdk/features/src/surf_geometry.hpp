@@ -14,4 +14,7 @@ inline float scale_of_size(float size) { return 1.2f * size / 9.f; }
 // it splits into two equal halves.
 inline int haar_side(float nominal) { return std::max(2, 2 * static_cast<int>(std::lround(0.5f * nominal))); }
 
+// Side of the boxes the descriptor window is resampled with: s, rounded, >= 1.
+inline int patch_box_side(float s) { return std::max(1, static_cast<int>(std::lround(s))); }
+
 }  // namespace gridlight::surf_detail
