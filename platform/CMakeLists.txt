@@ -24,4 +24,19 @@ gridlight_add_library(gridlight_platform
   PUBLIC_LINKS gridlight_core gridlight_geometry gridlight_calibration gridlight_sim opencv_core
   PRIVATE_LINKS opencv_imgproc opencv_imgcodecs opencv_videoio libjpeg-turbo::turbojpeg)
 
+
+# Checks a real camera: gridlight-camera-probe --device /dev/video0 (see docs/platform.md).
+add_executable(gridlight-camera-probe tools/camera_probe.cpp)
+target_link_libraries(gridlight-camera-probe PRIVATE gridlight_platform)
+gridlight_set_warnings(gridlight-camera-probe)
+if(GRIDLIGHT_BUILD_TESTS)
+  # Every machine has /dev/null, and it is no camera: the probe must say so.
+  add_test(NAME platform_camera_probe_refuses_non_camera COMMAND gridlight-camera-probe --device /dev/null)
+  set_tests_properties(platform_camera_probe_refuses_non_camera PROPERTIES
+    PASS_REGULAR_EXPRESSION "/dev/null: not a V4L2 device" TIMEOUT 30)
+  add_test(NAME platform_camera_probe_bad_size COMMAND gridlight-camera-probe --size 640)
+  set_tests_properties(platform_camera_probe_bad_size PROPERTIES
+    PASS_REGULAR_EXPRESSION "--size takes WIDTHxHEIGHT" TIMEOUT 30)
+endif()
+
 add_subdirectory(tests)

@@ -166,11 +166,7 @@ void V4l2Camera::open() {
   } while (fd < 0 && errno == EINTR);
   if (fd < 0) {
     const int error = errno;
-    std::string hint;
-    if (error == ENOENT) hint = "; list the cameras with `v4l2-ctl --list-devices`";
-    if (error == EACCES) hint = "; add yourself to the `video` group";
-    if (error == EBUSY) hint = "; another program holds the device";
-    throw FileError(path, "", "cannot open: " + errno_text(error) + hint);
+    throw FileError(path, "", "cannot open: " + errno_text(error) + open_hint(error));
   }
   auto state = std::make_unique<State>();
   state->fd = fd;
@@ -213,7 +209,12 @@ void V4l2Camera::start() {
     buffer.index = std::uint32_t(index);
     const int error = io.ioctl(VIDIOC_QBUF, &buffer);
     if (is_device_loss(error)) lost(VIDIOC_QBUF, error);
-    if (error) throw Error(options_.device + ": " + call_error(VIDIOC_QBUF, error));
+    if (error) {
+      // STREAMOFF hands back the buffers queued so far, so start() can be tried again.
+      int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+      io.ioctl(VIDIOC_STREAMOFF, &type);
+      throw Error(options_.device + ": " + call_error(VIDIOC_QBUF, error));
+    }
   }
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   const int error = io.ioctl(VIDIOC_STREAMON, &type);

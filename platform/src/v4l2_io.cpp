@@ -67,6 +67,15 @@ std::string call_error(unsigned long request, int error) {
   return std::string(ioctl_name(request)) + ": " + errno_text(error);
 }
 
+std::string open_hint(int error) {
+  switch (error) {
+    case ENOENT: return "; list the cameras with `v4l2-ctl --list-devices`";
+    case EACCES: return "; add yourself to the `video` group";
+    case EBUSY: return "; another program holds the device";
+    default: return "";
+  }
+}
+
 bool is_device_loss(int error) { return error == ENODEV || error == EIO || error == EPIPE || error == ENXIO; }
 
 }  // namespace gridlight::v4l2

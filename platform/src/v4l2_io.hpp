@@ -35,6 +35,9 @@ std::string errno_text(int error);
 // "VIDIOC_DQBUF: No such device (ENODEV)"
 std::string call_error(unsigned long request, int error);
 
+// What to try when open() of a video node fails with `error` ("; list the cameras with ...").
+std::string open_hint(int error);
+
 // errno values that mean the device is gone or unusable until it is opened again.
 bool is_device_loss(int error);
 

@@ -248,8 +248,14 @@ std::string V4l2DeviceInfo::to_text() const {
 
 V4l2DeviceInfo query_v4l2_device(const std::string& path, std::shared_ptr<V4l2System> system) {
   if (!system) throw InvalidArgument("query_v4l2_device: system is null");
-  const int fd = system->open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) throw FileError(path, "", std::string("cannot open: ") + v4l2::errno_text(errno));
+  int fd = -1;
+  do {
+    fd = system->open(path.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
+  } while (fd < 0 && errno == EINTR);
+  if (fd < 0) {
+    const int error = errno;
+    throw FileError(path, "", "cannot open: " + v4l2::errno_text(error) + v4l2::open_hint(error));
+  }
   V4l2DeviceInfo info;
   info.path = path;
   try {

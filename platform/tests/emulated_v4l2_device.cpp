@@ -150,15 +150,22 @@ void EmulatedV4l2Device::replug() {
   reset_state();
 }
 
-void EmulatedV4l2Device::fail_next(const std::string& call, int error) { injected_[call].push_back(error); }
+void EmulatedV4l2Device::fail_next(const std::string& call, int error, int skip) {
+  injected_[call].push_back({skip, error});
+}
 
 int EmulatedV4l2Device::fail_injected(const std::string& call) {
   ++calls_[call];
   auto it = injected_.find(call);
   if (it == injected_.end() || it->second.empty()) return 0;
-  const int error = it->second.front();
+  auto& [skip, error] = it->second.front();
+  if (skip > 0) {
+    --skip;
+    return 0;
+  }
+  const int result = error;
   it->second.pop_front();
-  return error;
+  return result;
 }
 
 int EmulatedV4l2Device::calls(const std::string& name) const {

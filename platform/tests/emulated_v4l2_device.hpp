@@ -107,8 +107,9 @@ class EmulatedV4l2Device final : public V4l2System {
   void script(std::vector<Event> events);
   void unplug();   // every open file now answers ENODEV; open() of the path answers ENOENT
   void replug();   // the device is back (as after a re-enumeration: a new open is needed)
-  // The next call named `call` ("open", "mmap", "poll", "VIDIOC_STREAMON", ...) fails with `error`.
-  void fail_next(const std::string& call, int error);
+  // The next call named `call` ("open", "mmap", "poll", "VIDIOC_STREAMON", ...) after `skip`
+  // successful ones fails with `error`. Several failures for one call queue up in order.
+  void fail_next(const std::string& call, int error, int skip = 0);
 
   // The picture frame `sequence` shows, before encoding.
   static cv::Mat expected_image(cv::Size size, std::uint64_t sequence);
@@ -160,7 +161,7 @@ class EmulatedV4l2Device final : public V4l2System {
 
   EmulatedDeviceConfig config_;
   std::map<std::string, int> calls_;
-  std::map<std::string, std::deque<int>> injected_;
+  std::map<std::string, std::deque<std::pair<int, int>>> injected_;  // call -> (skip, errno)
   std::deque<Event> script_;
   struct OpenFile {
     bool nonblocking = false;

@@ -189,6 +189,14 @@ TEST_F(V4l2Faults, MmapFailureIsAnError) {
   EXPECT_EQ(device_->buffers_allocated(), 0u);
 }
 
+TEST_F(V4l2Faults, MmapFailureAfterSomeBuffersUnmapsThem) {
+  make();
+  device_->fail_next("mmap", ENOMEM, 2);
+  EXPECT_THROW(camera_->open(), Error);
+  EXPECT_EQ(device_->calls("munmap"), 2);
+  expect_released();
+}
+
 TEST_F(V4l2Faults, RefusedControlIsANoteOrAnError) {
   auto options = emulated_options();
   options.gain = 10;
@@ -229,6 +237,16 @@ TEST_F(V4l2Faults, DeviceGoneAtStartIsAFileErrorAndCloses) {
   device_->fail_next("VIDIOC_QBUF", ENODEV);
   EXPECT_THROW(camera_->start(), FileError);
   expect_released();
+}
+
+TEST_F(V4l2Faults, RefusedQbufAtStartCanBeRetried) {
+  make();
+  camera_->open();
+  device_->fail_next("VIDIOC_QBUF", EINVAL, 2);  // two buffers are queued by then
+  EXPECT_THROW(camera_->start(), Error);
+  EXPECT_TRUE(camera_->is_open());
+  camera_->start();  // every buffer was handed back, so all can be queued again
+  EXPECT_EQ(next(), FrameStatus::kFrame);
 }
 
 // --- next() ---------------------------------------------------------------------------------
