@@ -103,10 +103,14 @@ TriangleMesh make_grid(double size, int cells, double line_width, cv::Scalar col
   TriangleMesh m;
   const float h = static_cast<float>(size / 2.0), w = static_cast<float>(line_width / 2.0);
   const cv::Vec3b c = bgr(color);
+  // Each strip twice, once per side, so the grid shows from above and below with back-face
+  // culling on.
   for (int i = 0; i <= cells; ++i) {
     const float s = -h + static_cast<float>(size * i / cells);
     add_quad(m, {-h, s - w, 0}, {h, s - w, 0}, {h, s + w, 0}, {-h, s + w, 0}, {0, 0, 1}, c);
+    add_quad(m, {-h, s - w, 0}, {-h, s + w, 0}, {h, s + w, 0}, {h, s - w, 0}, {0, 0, -1}, c);
     add_quad(m, {s - w, -h, 0}, {s + w, -h, 0}, {s + w, h, 0}, {s - w, h, 0}, {0, 0, 1}, c);
+    add_quad(m, {s - w, -h, 0}, {s - w, h, 0}, {s + w, h, 0}, {s + w, -h, 0}, {0, 0, -1}, c);
   }
   return m;
 }

@@ -22,3 +22,13 @@ gridlight_add_test(renderer_errors_test
   SOURCES errors_test.cpp
   LINKS gridlight_renderer_test_support
   TIMEOUT 120)
+
+gridlight_add_test(renderer_occlusion_test
+  SOURCES occlusion_test.cpp
+  LINKS gridlight_renderer_test_support opencv_calib3d
+  TIMEOUT 120)
+
+gridlight_add_test(renderer_golden_test
+  SOURCES golden_test.cpp
+  LINKS gridlight_renderer_test_support opencv_imgcodecs
+  TIMEOUT 120)

@@ -66,7 +66,7 @@ TriangleMesh make_axes(double length = 1.0, double thickness_ratio = 0.04);
 // +y green, -y magenta, +z blue, -z yellow), so orientation can be read from an image.
 TriangleMesh make_cube(double side = 1.0);
 // A flat grid of `cells` x `cells` squares in the z = 0 plane, centred on the origin, drawn as thin
-// strips `line_width` wide in `color` (BGR).
+// strips `line_width` wide in `color` (BGR), visible from both sides.
 TriangleMesh make_grid(double size = 1.0, int cells = 10, double line_width = 0.01,
                        cv::Scalar color = cv::Scalar(255, 255, 255));
 // A flat square in the z = 0 plane facing -z (towards a camera on the -z side), one colour.
