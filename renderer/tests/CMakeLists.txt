@@ -32,3 +32,13 @@ gridlight_add_test(renderer_golden_test
   SOURCES golden_test.cpp
   LINKS gridlight_renderer_test_support opencv_imgcodecs
   TIMEOUT 120)
+
+gridlight_add_test(renderer_memory_test
+  SOURCES memory_test.cpp
+  LINKS gridlight_renderer_test_support
+  TIMEOUT 300)
+
+gridlight_add_test(renderer_lifecycle_test
+  SOURCES lifecycle_test.cpp
+  LINKS gridlight_renderer_test_support Threads::Threads
+  TIMEOUT 300)
