@@ -21,6 +21,7 @@ gridlight_add_library(gridlight_platform
     src/recording_format.cpp
     src/session_recorder.cpp
     src/replay_source.cpp
+    src/source_factory.cpp
   PUBLIC_LINKS gridlight_core gridlight_geometry gridlight_calibration gridlight_sim opencv_core
   PRIVATE_LINKS opencv_imgproc opencv_imgcodecs opencv_videoio libjpeg-turbo::turbojpeg)
 

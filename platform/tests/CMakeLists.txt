@@ -22,6 +22,7 @@ gridlight_set_warnings(gridlight_platform_test_support)
 
 gridlight_add_test(platform_sources_test
   SOURCES image_folder_source_test.cpp video_file_source_test.cpp virtual_rig_source_test.cpp frame_pacer_test.cpp
+          source_factory_test.cpp
   LINKS gridlight_platform gridlight_platform_test_support opencv_imgcodecs opencv_videoio opencv_imgproc
   TIMEOUT 120)
 
