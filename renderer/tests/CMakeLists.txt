@@ -42,3 +42,8 @@ gridlight_add_test(renderer_lifecycle_test
   SOURCES lifecycle_test.cpp
   LINKS gridlight_renderer_test_support Threads::Threads
   TIMEOUT 300)
+
+gridlight_add_test(renderer_content_test
+  SOURCES content_test.cpp
+  LINKS gridlight_renderer_test_support opencv_imgcodecs opencv_videoio opencv_calib3d
+  TIMEOUT 120)
