@@ -29,3 +29,7 @@ function(gridlight_procam_link_cli)
   endif()
 endfunction()
 cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL gridlight_procam_link_cli)
+
+gridlight_add_test(procam_calibration_synthetic_test
+  SOURCES tests/procam_synthetic_test.cpp
+  LINKS gridlight_procam_calibration)

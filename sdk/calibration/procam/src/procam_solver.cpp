@@ -151,7 +151,8 @@ double stereo_refine(std::vector<WorkingView>& views, RigCalibration& rig, const
   const double rms_px = cv::stereoCalibrate(
       object, cam, prj, Kc, Dc, Kp, Dp, rig.camera.image_size, R, T, E, F, per_view,
       cv::CALIB_USE_INTRINSIC_GUESS | distortion_flags(options),
-      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
+      // The bundle adjustment polishes the result; this solve only needs to get close.
+      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-7));
   rig.camera = to_intrinsics(rig.camera.image_size, Kc, Dc);
   rig.projector = to_intrinsics(rig.projector.image_size, Kp, Dp);
   rig.prj_from_cam.R = cv::Matx33d(R);

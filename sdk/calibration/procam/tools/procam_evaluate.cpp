@@ -1,7 +1,10 @@
 // gridlight_procam_evaluate: calibrates rig-a from its board views and compares with the
 // reference calibration.yml, printing every figure of issue 9's bars.
 //
-//   gridlight_procam_evaluate [DATA_DIR] [VIEWS]
+//   gridlight_procam_evaluate [DATA_DIR] [VIEWS] [name=value ...]
+//
+// name=value overrides options (sigma, points, white, window, mad, rounds, k, square); loo=1
+// also calibrates once per left-out view, to show how well these views fix each parameter.
 #include <cmath>
 #include <cstdio>
 
@@ -21,6 +24,7 @@ int main(int argc, char** argv) {
   options.board = info.board;
   options.projector_size = info.projector_size;
   options.canvas_size = cropped_canvas_size(info.projector_size);
+  bool leave_one_out = false;
   // Option overrides for studying the method: name=value after the data folder and view list.
   for (int a = 3; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -35,6 +39,8 @@ int main(int argc, char** argv) {
     else if (key == "mad") options.outlier_mad_factor = value;
     else if (key == "rounds") options.outlier_rounds = static_cast<int>(value);
     else if (key == "k") options.distortion_coefficients = static_cast<int>(value);
+    else if (key == "square") options.board.square_size = value;
+    else if (key == "loo") leave_one_out = value != 0.0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
   const ProcamCalibration cal = calibrate_procam(load_procam_views(dir, ids), options,
@@ -75,6 +81,25 @@ int main(int argc, char** argv) {
     const CylinderFit c = fit_cylinder(rig_a_check::triangulate_nodes(*rig, cylinder));
     std::printf("%-9s view 09 plane RMS %.3f mm (%d of %zu nodes) | view 10 cylinder RMS %.3f mm, radius %.1f mm (%d of %zu nodes)\n",
                 name, p.rms, p.inliers, sheet.size(), c.rms, c.radius, c.inliers, cylinder.size());
+  }
+  if (leave_one_out) {
+    // The observations are made once; each run leaves one view out.
+    const GridDecoder decoder(make_pattern(options.projector_size, options.canvas_size), options.decoder);
+    std::vector<ProcamViewObservations> all;
+    for (const ProcamViewImages& images : load_procam_views(dir, ids)) {
+      ProcamViewObservations o;
+      if (observe_procam_view(images, decoder, options, o).empty()) all.push_back(o);
+    }
+    std::printf("leave one out | cam f, c | prj f, c | |T| | stereo px\n");
+    for (size_t k = 0; k < all.size(); ++k) {
+      std::vector<ProcamViewObservations> subset = all;
+      subset.erase(subset.begin() + static_cast<std::ptrdiff_t>(k));
+      const ProcamCalibration c = calibrate_procam(subset, {640, 480}, options);
+      const RigCalibration& r = c.rig;
+      std::printf("without %02d | %.1f %.1f, %.1f %.1f | %.1f %.1f, %.1f %.1f | %.1f | %.3f\n", all[k].id, r.camera.fx,
+                  r.camera.fy, r.camera.cx, r.camera.cy, r.projector.fx, r.projector.fy, r.projector.cx, r.projector.cy,
+                  cv::norm(r.prj_from_cam.t), c.stereo_rms_px);
+    }
   }
   return 0;
 }
