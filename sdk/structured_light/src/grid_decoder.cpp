@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 #include "gridlight/core/error.hpp"
 #include "grid_topology.hpp"
@@ -31,6 +32,7 @@ void GridDecoderOptions::check() const {
   require(min_code_matches >= 3, "min_code_matches must be >= 3 (a De Bruijn window)");
   require(min_code_agreement > 0.0 && min_code_agreement <= 1.0, "min_code_agreement must be in (0, 1]");
   require(max_epipolar_px > 0.0, "max_epipolar_px must be > 0");
+  require(three_arm_max_epipolar_px > 0.0, "three_arm_max_epipolar_px must be > 0");
   require(max_frame_pixels > 0, "max_frame_pixels must be > 0");
   require(min_frame_side >= 3, "min_frame_side must be >= 3");
 }
@@ -142,11 +144,14 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
 
   // Nodes; a (col, row) claimed by two crossings is ambiguous and dropped.
   std::vector<GridNode> nodes;
+  std::set<std::pair<int, int>> three_armed_keys;
   int undecoded = 0;
   for (const detail::Crossing& cr : topo.crossings) {
     const detail::CurveIndex& ci = col_of[cr.v];
     const detail::CurveIndex& ri = row_of[cr.h];
-    if (ci.index < 0 || ri.index < 0) {
+    // Three-armed crossings: dropped without a rig; with one they must pass a stricter epipolar
+    // test below (a genuine node at a surface border passes it, a chance pairing rarely does).
+    if (ci.index < 0 || ri.index < 0 || (options_.require_four_arms && !cr.four_arms && !rig_)) {
       ++undecoded;
       continue;
     }
@@ -157,6 +162,10 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     node.prj_px = pattern_.projector_pixel(node.col, node.row);
     node.confidence = std::min(ci.confidence, ri.confidence);
     node.amended = ci.amended || ri.amended;
+    if (options_.require_four_arms && !cr.four_arms) {
+      node.confidence *= 0.5;
+      three_armed_keys.insert({node.row, node.col});
+    }
     nodes.push_back(node);
   }
   // Two claims of one (col, row) within a couple of pixels are the same crossing seen through two
@@ -195,7 +204,9 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     std::vector<GridNode> kept;
     for (size_t k = 0; k < unique.size(); ++k) {
       unique[k].epipolar_px = epipolar_distance(fundamental_, cam_u[k], prj_u[k]);
-      if (unique[k].epipolar_px > options_.max_epipolar_px) {
+      const bool three_armed = three_armed_keys.count({unique[k].row, unique[k].col}) > 0;
+      const double limit = three_armed ? options_.three_arm_max_epipolar_px : options_.max_epipolar_px;
+      if (unique[k].epipolar_px > limit) {
         ++rejected_epipolar;
         continue;
       }

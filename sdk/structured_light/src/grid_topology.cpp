@@ -33,6 +33,20 @@ bool fit_local_line(const StripeCurve& curve, double along0, double radius, doub
   return std::abs(b) < 1.5;
 }
 
+// True when the curve has at least `min_each` samples on both sides of `along0` within `radius`
+// (gaps of the crossing itself excluded): a real crossing has four arms; a "crossing" made by a
+// stripe that ends at an occlusion edge next to a stripe of another surface has only three.
+bool has_both_arms(const StripeCurve& curve, double along0, double radius, int min_each) {
+  int before = 0, after = 0;
+  auto lo = std::lower_bound(curve.samples.begin(), curve.samples.end(), static_cast<float>(along0 - radius),
+                             [](const StripeSample& s, float v) { return s.along < v; });
+  for (auto it = lo; it != curve.samples.end() && it->along <= along0 + radius; ++it) {
+    if (it->along < along0 - 1.0) ++before;
+    else if (it->along > along0 + 1.0) ++after;
+  }
+  return before >= min_each && after >= min_each;
+}
+
 // Sub-pixel crossing: intersection of x = a + b (y - y0) and y = c + d (x - x0).
 cv::Point2d refine(const StripeCurve& v, const StripeCurve& h, cv::Point2d p, double radius) {
   for (int iter = 0; iter < 2; ++iter) {
@@ -120,6 +134,7 @@ GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std:
         cr.v = vid;
         cr.h = static_cast<int>(hid);
         cr.pos = refine(vertical[vid], c, cv::Point2d(x, y), fit_radius);
+        cr.four_arms = has_both_arms(vertical[vid], cr.pos.y, fit_radius, 2) && has_both_arms(c, cr.pos.x, fit_radius, 2);
         // The horizontal curve's fit lives in transposed coordinates: refine() fits it as
         // y = c + d (x - x0) with along = x, which is exactly the transposed convention.
         topo.crossings.push_back(cr);

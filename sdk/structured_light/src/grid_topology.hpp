@@ -14,6 +14,7 @@ struct Crossing {
   int v = -1;  // vertical curve
   int h = -1;  // horizontal curve
   cv::Point2d pos;  // sub-pixel, frame coordinates
+  bool four_arms = true;  // both stripes continue on both sides (false at stripe ends)
 };
 
 // "Curve b is the next stripe after curve a" (east of it for vertical curves, south of it for

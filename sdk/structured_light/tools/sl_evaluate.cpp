@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
     else if (key == "matches") options.min_code_matches = static_cast<int>(value);
     else if (key == "agreement") options.min_code_agreement = value;
     else if (key == "epi") options.max_epipolar_px = value;
+    else if (key == "four_arms") options.require_four_arms = value != 0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
   GridDecoder plain(pattern, options);

@@ -34,6 +34,7 @@ void report(const char* name, const synthetic::TruthScore& s, const ScanResult& 
   std::printf("%-28s visible %4d | decoded %4d | visible found %5.1f%% | correct %6.2f%% | median 3D error %.3f mm at %.0f mm | %s\n",
               name, s.visible, s.decoded, 100.0 * s.visible_decoded / std::max(1, s.visible),
               100.0 * s.correct / std::max(1, s.decoded), s.median_error_mm, s.median_depth_mm, r.timings.summary().c_str());
+  for (const std::string& w : s.wrong) std::printf("    wrong: %s\n", w.c_str());
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "gridlight/sim/virtual_rig.hpp"
@@ -21,6 +23,7 @@ struct TruthScore {
   int visible_decoded = 0;  // visible nodes with a correct decoded node
   double median_error_mm = 0.0;  // 3D error of correct nodes with points
   double median_depth_mm = 0.0;
+  std::vector<std::string> wrong;  // "col,row at (x,y): truth col,row" of wrongly labelled nodes
 };
 
 // Projector pixel under a camera position (bilinear over the ground-truth map), NaN when unlit.
@@ -51,7 +54,13 @@ inline TruthScore score(const ScanResult& result, const sim::RenderedFrame& fram
     ++s.decoded;
     const cv::Point2d prj = projector_px_at(t, n.cam_px);
     if (!std::isfinite(prj.x)) continue;
-    if (pattern.col_of_x(prj.x) != n.col || pattern.row_of_y(prj.y) != n.row) continue;
+    if (pattern.col_of_x(prj.x) != n.col || pattern.row_of_y(prj.y) != n.row) {
+      char text[128];
+      std::snprintf(text, sizeof(text), "%d,%d at (%.1f,%.1f): truth %d,%d (prj %.1f,%.1f) epi %.2f", n.col, n.row, n.cam_px.x,
+                    n.cam_px.y, pattern.col_of_x(prj.x), pattern.row_of_y(prj.y), prj.x, prj.y, n.epipolar_px);
+      s.wrong.push_back(text);
+      continue;
+    }
     ++s.correct;
     if (visible[n.row * 66 + n.col]) found[n.row * 66 + n.col] = 1;
     if (!n.has_point()) continue;

@@ -55,6 +55,12 @@ struct GridDecoderOptions {
   int min_code_matches = 4;           // stripes agreeing with the code before a set is trusted
   double min_code_agreement = 0.7;    // fraction of a set's coloured stripes that must agree
   double max_epipolar_px = 2.0;       // rig only: reject nodes farther from their epipolar line
+  // Keep only crossings where both stripes continue on both sides (two samples each within
+  // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
+  // a three-armed "crossing" of two unrelated stripes; its label would be wrong.
+  // With a rig, three-armed crossings are kept when this close to their epipolar line instead.
+  bool require_four_arms = true;
+  double three_arm_max_epipolar_px = 0.75;
   long long max_frame_pixels = 4096LL * 4096LL;
   int min_frame_side = 16;
 
