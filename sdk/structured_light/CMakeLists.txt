@@ -33,12 +33,16 @@ gridlight_set_warnings(gridlight_sl_inspect)
 gridlight_add_test(structured_light_real_test
   SOURCES tests/decoder_real_test.cpp
   LINKS gridlight_structured_light gridlight_calibration opencv_imgcodecs opencv_imgproc)
-target_include_directories(structured_light_real_test PRIVATE tools)
+if(TARGET structured_light_real_test)
+  target_include_directories(structured_light_real_test PRIVATE tools)
+endif()
 
 gridlight_add_test(structured_light_bad_input_test
   SOURCES tests/bad_input_test.cpp
   LINKS gridlight_structured_light gridlight_calibration opencv_imgcodecs opencv_imgproc)
-target_include_directories(structured_light_bad_input_test PRIVATE tools)
+if(TARGET structured_light_bad_input_test)
+  target_include_directories(structured_light_bad_input_test PRIVATE tools)
+endif()
 
 # Synthetic evaluation on the virtual rig (needs gridlight_sim).
 if(TARGET gridlight_sim)
@@ -49,6 +53,12 @@ if(TARGET gridlight_sim)
 endif()
 
 if(TARGET gridlight_sim)
+  gridlight_add_test(structured_light_synthetic_test
+    SOURCES tests/synthetic_test.cpp
+    LINKS gridlight_structured_light gridlight_sim)
+  if(TARGET structured_light_synthetic_test)
+    target_include_directories(structured_light_synthetic_test PRIVATE tools)
+  endif()
   gridlight_add_benchmark(structured_light_benchmark
     SOURCES bench/scan_benchmark.cpp
     LINKS gridlight_structured_light gridlight_calibration gridlight_sim opencv_imgcodecs)

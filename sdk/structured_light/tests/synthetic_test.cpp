@@ -1,0 +1,62 @@
+// The scan on virtual-rig frames (default thesis rig, ~1 m) against ground truth.
+// Bars of issue 3 that hold today are asserted as such; the share of visible nodes found is
+// asserted at the level reached (see docs/structured_light.md: short of the 97% bar).
+
+#include <gtest/gtest.h>
+
+#include "gridlight/sim/scene_file.hpp"
+#include "gridlight/structured_light/scanner.hpp"
+#include "synthetic_truth.hpp"
+
+namespace gridlight {
+namespace {
+
+sim::VirtualRigOptions realistic() {
+  sim::VirtualRigOptions o;
+  o.camera.supersampling = 2;
+  o.camera.defocus_sigma_px = 0.6f;
+  o.camera.read_noise = 1.5f;
+  o.camera.shot_noise = 3.0f;
+  o.projector.defocus_sigma_px = 0.7f;
+  o.ambient = 0.06f;
+  return o;
+}
+
+TEST(SyntheticTest, DefaultSceneAndASphere) {
+  const LoadedRig rig = sim::default_rig();
+  const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
+  const cv::Mat image = render_pattern(pattern);
+  const Scanner scanner(pattern, rig.rig);
+
+  std::vector<sim::Scene> scenes;
+  scenes.push_back(sim::parse_scene(sim::default_scene_text(), "default scene", GRIDLIGHT_DATA_DIR).scene);
+  sim::Scene ball;
+  sim::SceneObject back;
+  back.name = "backdrop";
+  back.mesh = sim::make_plane(900, 700, 8, 8);
+  back.world_from_object = RigidTransform::from_rodrigues({0.1, -0.2, 0}, {0, 0, 1150});
+  back.albedo = {0.7f, 0.75f, 0.8f};
+  ball.objects.push_back(back);
+  sim::SceneObject sphere;
+  sphere.name = "sphere";
+  sphere.mesh = sim::make_sphere(90.0f);
+  sphere.world_from_object = RigidTransform::from_rodrigues({0, 0, 0}, {10, 120, 980});
+  sphere.albedo = {0.8f, 0.8f, 0.8f};
+  ball.objects.push_back(sphere);
+  scenes.push_back(ball);
+
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const sim::VirtualRig vr(rig.rig, scenes[k], realistic());
+    const sim::RenderedFrame frame = vr.render(image, {}, k);
+    const ScanResult result = scanner.scan(frame.image);
+    const synthetic::TruthScore s = synthetic::score(result, frame, pattern);
+    ASSERT_GT(s.visible, 200) << "scene " << k;
+    EXPECT_GE(s.correct, 0.99 * s.decoded) << "scene " << k;  // 99.5% over the 20-scene sweep (docs)
+    EXPECT_GE(s.visible_decoded, 0.85 * s.visible) << "scene " << k;
+    EXPECT_LE(s.median_error_mm, 0.5) << "scene " << k;
+    EXPECT_GT(s.median_depth_mm, 900.0) << "scene " << k;
+  }
+}
+
+}  // namespace
+}  // namespace gridlight
