@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
       for (const GridNode& n : raw.nodes)
         if (n.col == r.col && n.row == r.row) bias += n.cam_px - r.cam_px, ++nb;
     if (nb) bias *= 1.0 / nb;
+    int rig_within = 0;
+    for (const GridNode& n : res.nodes) rig_within += n.epipolar_px <= 1.5;
+    std::printf("   view %02d: with the rig %d of %d decoded nodes (%.1f%%) within 1.5 px of their epipolar line\n", view.view,
+                rig_within, res.counts.decoded, 100.0 * rig_within / std::max(1, res.counts.decoded));
     std::printf("   view %02d: epipolar median %.2f px; offset to reference (%.2f, %.2f) px over %d\n", view.view,
                 dist.empty() ? 0.0 : dist[dist.size() / 2], bias.x, bias.y, nb);
     const rig_a::ReferenceScore s = rig_a::score_against_reference(res, view);
