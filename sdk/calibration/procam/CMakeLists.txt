@@ -33,3 +33,10 @@ cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL gridlight_procam_link_
 gridlight_add_test(procam_calibration_synthetic_test
   SOURCES tests/procam_synthetic_test.cpp
   LINKS gridlight_procam_calibration)
+
+gridlight_add_test(procam_calibration_rig_a_test
+  SOURCES tests/procam_rig_a_test.cpp tests/surface_fit_test.cpp
+  LINKS gridlight_procam_calibration opencv_imgcodecs)
+if(TARGET procam_calibration_rig_a_test)
+  target_include_directories(procam_calibration_rig_a_test PRIVATE tools)
+endif()

@@ -45,7 +45,7 @@ std::vector<cv::Point2f> find_board(const cv::Mat& grey, cv::Size inner) {
   // The sector-based detector is the more accurate and robust one; the classic detector plus
   // cornerSubPix is the fallback for boards it misses (strong blur, low contrast).
   if (cv::findChessboardCornersSB(grey, inner, corners,
-                                  cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY)) {
+                                  cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY)) {
     return corners;
   }
   corners.clear();

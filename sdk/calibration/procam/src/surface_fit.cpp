@@ -25,29 +25,34 @@ PlaneFit plane_least_squares(const std::vector<cv::Point3d>& pts) {
   return f;
 }
 
-// Circle through 2D points: algebraic (Kasa) start, then Gauss-Newton on the geometric distance.
-bool fit_circle(const std::vector<cv::Point2d>& q, cv::Point2d& centre, double& radius, double& rms) {
-  cv::Mat A(static_cast<int>(q.size()), 3, CV_64F), b(static_cast<int>(q.size()), 1, CV_64F);
-  for (int i = 0; i < A.rows; ++i) {
-    A.at<double>(i, 0) = 2 * q[i].x, A.at<double>(i, 1) = 2 * q[i].y, A.at<double>(i, 2) = 1;
-    b.at<double>(i) = q[i].dot(q[i]);
+// Circle through 2D points: algebraic (Kasa) start, then (when `refine`) Gauss-Newton on the
+// geometric distance. Both solve 3x3 normal equations: this runs thousands of times per fit.
+bool fit_circle(const std::vector<cv::Point2d>& q, bool refine, cv::Point2d& centre, double& radius, double& rms) {
+  cv::Matx33d AtA = cv::Matx33d::zeros();
+  cv::Vec3d Atb(0, 0, 0);
+  for (const auto& p : q) {
+    const cv::Vec3d a(2 * p.x, 2 * p.y, 1);
+    AtA += a * a.t();
+    Atb += a * p.dot(p);
   }
-  cv::Mat s;
-  if (!cv::solve(A, b, s, cv::DECOMP_SVD)) return false;
-  centre = {s.at<double>(0), s.at<double>(1)};
-  radius = std::sqrt(std::max(1e-12, s.at<double>(2) + centre.dot(centre)));
-  for (int it = 0; it < 10; ++it) {
-    cv::Mat J(A.rows, 3, CV_64F), r(A.rows, 1, CV_64F);
-    for (int i = 0; i < A.rows; ++i) {
-      const cv::Point2d d = q[i] - centre;
+  cv::Vec3d s;
+  if (!cv::solve(AtA, Atb, s, cv::DECOMP_CHOLESKY)) return false;
+  centre = {s[0], s[1]};
+  radius = std::sqrt(std::max(1e-12, s[2] + centre.dot(centre)));
+  for (int it = 0; refine && it < 10; ++it) {
+    cv::Matx33d JtJ = cv::Matx33d::zeros();
+    cv::Vec3d Jtr(0, 0, 0);
+    for (const auto& p : q) {
+      const cv::Point2d d = p - centre;
       const double n = std::max(1e-12, std::hypot(d.x, d.y));
-      r.at<double>(i) = n - radius;
-      J.at<double>(i, 0) = -d.x / n, J.at<double>(i, 1) = -d.y / n, J.at<double>(i, 2) = -1;
+      const cv::Vec3d j(-d.x / n, -d.y / n, -1);
+      JtJ += j * j.t();
+      Jtr += j * (n - radius);
     }
-    cv::Mat step;
-    if (!cv::solve(J, -r, step, cv::DECOMP_SVD)) break;
-    centre += cv::Point2d(step.at<double>(0), step.at<double>(1));
-    radius += step.at<double>(2);
+    cv::Vec3d step;
+    if (!cv::solve(JtJ, -Jtr, step, cv::DECOMP_CHOLESKY)) break;
+    centre += cv::Point2d(step[0], step[1]);
+    radius += step[2];
     if (cv::norm(step) < 1e-9) break;
   }
   double s2 = 0;
@@ -61,7 +66,7 @@ cv::Vec3d direction(double theta, double phi) {
 }
 
 // Cylinder with axis along `dir`: points projected onto the plane across it lie on a circle.
-bool cylinder_for_axis(const std::vector<cv::Point3d>& pts, const cv::Vec3d& dir, CylinderFit& f) {
+bool cylinder_for_axis(const std::vector<cv::Point3d>& pts, const cv::Vec3d& dir, bool refine, CylinderFit& f) {
   cv::Vec3d u = std::abs(dir[0]) < 0.9 ? cv::Vec3d(1, 0, 0) : cv::Vec3d(0, 1, 0);
   u = cv::normalize(u - dir * dir.dot(u));
   const cv::Vec3d v = dir.cross(u);
@@ -69,15 +74,16 @@ bool cylinder_for_axis(const std::vector<cv::Point3d>& pts, const cv::Vec3d& dir
   q.reserve(pts.size());
   for (const auto& p : pts) q.emplace_back(u.dot(cv::Vec3d(p)), v.dot(cv::Vec3d(p)));
   cv::Point2d c;
-  if (!fit_circle(q, c, f.radius, f.rms)) return false;
+  if (!fit_circle(q, refine, c, f.radius, f.rms)) return false;
   f.axis = dir;
   f.axis_point = u * c.x + v * c.y;
   return true;
 }
 
 CylinderFit cylinder_least_squares(const std::vector<cv::Point3d>& pts) {
-  // Coarse search over axis directions on the hemisphere, then a shrinking local search: the
-  // circle fit inside is exact per direction, so only two angles are searched.
+  // Coarse search over axis directions on the hemisphere (algebraic circles), then a shrinking
+  // local search with geometric circles: the circle is solved per direction, so only two angles
+  // are searched.
   CylinderFit best;
   best.rms = 1e300;
   double bt = 0, bp = 0;
@@ -85,10 +91,11 @@ CylinderFit cylinder_least_squares(const std::vector<cv::Point3d>& pts) {
     for (int j = 0; j < 60; ++j) {
       const double t = CV_PI / 2 * i / 30.0, p = 2 * CV_PI * j / 60.0;
       CylinderFit f;
-      if (cylinder_for_axis(pts, direction(t, p), f) && f.rms < best.rms) best = f, bt = t, bp = p;
+      if (cylinder_for_axis(pts, direction(t, p), false, f) && f.rms < best.rms) best = f, bt = t, bp = p;
       if (i == 0) break;
     }
   }
+  cylinder_for_axis(pts, direction(bt, bp), true, best);
   for (double step = CV_PI / 60; step > 1e-6; step *= 0.5) {
     bool moved = true;
     while (moved) {
@@ -96,7 +103,7 @@ CylinderFit cylinder_least_squares(const std::vector<cv::Point3d>& pts) {
       for (const auto& d : {cv::Vec2d(1, 0), cv::Vec2d(-1, 0), cv::Vec2d(0, 1), cv::Vec2d(0, -1)}) {
         CylinderFit f;
         const double t = bt + step * d[0], p = bp + step * d[1];
-        if (cylinder_for_axis(pts, direction(t, p), f) && f.rms < best.rms - 1e-12) {
+        if (cylinder_for_axis(pts, direction(t, p), true, f) && f.rms < best.rms - 1e-12) {
           best = f, bt = t, bp = p, moved = true;
         }
       }
