@@ -90,9 +90,10 @@ bool decodes_alone(const OffsetScore& s, const IndexingParams& params) {
 
 }  // namespace
 
-std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, const std::vector<CurveLink>& links,
-                                     const std::vector<int>& expected_labels, const IndexingParams& params,
-                                     IndexingStats* stats) {
+// One decoding pass over the given links (see index_curves).
+static std::vector<CurveIndex> index_pass(const std::vector<StripeCurve>& curves, const std::vector<CurveLink>& links,
+                                   const std::vector<int>& expected_labels, const IndexingParams& params,
+                                   IndexingStats* stats) {
   const int n = static_cast<int>(curves.size());
   const int visible = static_cast<int>(expected_labels.size());
   std::vector<CurveIndex> result(n);
@@ -173,6 +174,38 @@ std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, con
     }
   }
   if (stats) *stats = st;
+  return result;
+}
+
+std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, const std::vector<CurveLink>& links,
+                                     const std::vector<int>& expected_labels, const IndexingParams& params,
+                                     IndexingStats* stats) {
+  IndexingStats total;
+  std::vector<CurveIndex> result = index_pass(curves, links, expected_labels, params, &total);
+  // A set that mixes surfaces (joined through weak links before either part could decode alone)
+  // fails as a whole. Its curves get further passes that trust only links seen along more and
+  // more stripes: the surfaces fall apart into sets that decode.
+  int pass = 1;
+  for (int min_weight : {2, 3, 5, 8}) {
+    std::vector<char> open(curves.size(), 0);
+    int n_open = 0;
+    for (size_t c = 0; c < curves.size(); ++c) n_open += open[c] = result[c].index < 0;
+    if (n_open < params.min_matches) break;
+    std::vector<CurveLink> strong;
+    for (const CurveLink& link : links)
+      if (link.weight >= min_weight && open[link.a] && open[link.b]) strong.push_back(link);
+    if (strong.empty()) break;
+    IndexingStats st;
+    const std::vector<CurveIndex> more = index_pass(curves, strong, expected_labels, params, &st);
+    for (size_t c = 0; c < curves.size(); ++c) {
+      if (!open[c] || more[c].index < 0) continue;
+      result[c] = more[c];
+      result[c].set_id += 100000 * pass;
+    }
+    total.decoded_sets += st.decoded_sets;
+    ++pass;
+  }
+  if (stats) *stats = total;
   return result;
 }
 
