@@ -68,6 +68,11 @@ class Problem {
         cam_obs_.emplace_back(v.cam[i].x, v.cam[i].y);
         prj_obs_.emplace_back(v.prj[i].x, v.prj[i].y);
       }
+      for (size_t i = 0; i < v.corners.size(); ++i) {
+        view_of_corner_.push_back(static_cast<int>(&v - views.data()));
+        corner_base_.emplace_back(v.corner_board[i].x, v.corner_board[i].y, v.corner_board[i].z);
+        corner_obs_.emplace_back(v.corners[i].x, v.corners[i].y);
+      }
     }
     x_.assign(static_cast<size_t>(L_.globals()), 0.0);
     put_intrinsics(rig.camera, L_.distortion, &x_[0]);
@@ -79,7 +84,10 @@ class Problem {
 
   int points() const { return static_cast<int>(base_.size()); }
 
-  // 4 reprojection residuals per point (camera x y, projector x y) for parameters x, offsets o.
+  int corners() const { return static_cast<int>(corner_base_.size()); }
+
+  // 4 reprojection residuals per point (camera x y, projector x y) for parameters x, offsets o,
+  // then 2 per checkerboard corner (camera x y).
   void residuals(const std::vector<double>& x, const std::vector<cv::Vec3d>& o, std::vector<double>& r) const {
     CameraIntrinsics cam = rig_.camera, prj = rig_.projector;
     get_intrinsics(&x[0], L_.distortion, cam);
@@ -87,7 +95,7 @@ class Problem {
     const RigidTransform prj_from_cam = pose_at(&x[static_cast<size_t>(2 * L_.intrinsics())]);
     std::vector<RigidTransform> poses;
     for (int v = 0; v < L_.views; ++v) poses.push_back(pose_at(&x[static_cast<size_t>(L_.view_offset(v))]));
-    r.resize(4 * base_.size());
+    r.resize(4 * base_.size() + 2 * corner_base_.size());
     for (size_t i = 0; i < base_.size(); ++i) {
       const cv::Vec3d pc = poses[static_cast<size_t>(view_of_[i])].apply(base_[i] + o[i]);
       const cv::Point2d c = project_point(cam, pc);
@@ -96,6 +104,12 @@ class Problem {
       r[4 * i + 1] = c.y - cam_obs_[i].y;
       r[4 * i + 2] = p.x - prj_obs_[i].x;
       r[4 * i + 3] = p.y - prj_obs_[i].y;
+    }
+    const size_t at = 4 * base_.size();
+    for (size_t i = 0; i < corner_base_.size(); ++i) {
+      const cv::Point2d c = project_point(cam, poses[static_cast<size_t>(view_of_corner_[i])].apply(corner_base_[i]));
+      r[at + 2 * i + 0] = c.x - corner_obs_[i].x;
+      r[at + 2 * i + 1] = c.y - corner_obs_[i].y;
     }
   }
 
@@ -119,9 +133,13 @@ class Problem {
     BundleResult result;
     std::vector<Eigen::Matrix<double, 4, Eigen::Dynamic>> Jg(static_cast<size_t>(n));
     std::vector<Eigen::Matrix<double, 4, 3>> Jp(static_cast<size_t>(n));
+    const int m = corners();
+    const size_t at = 4 * static_cast<size_t>(n);
+    std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> Jk(static_cast<size_t>(m));
     for (int iter = 0; iter < options_.max_iterations; ++iter) {
       result.iterations = iter + 1;
       for (auto& J : Jg) J.setZero(4, nc);
+      for (auto& J : Jk) J.setZero(2, nc);
       // Shared parameters: one full evaluation per parameter.
       for (int k = 0; k < L_.shared(); ++k) {
         std::vector<double> x = x_;
@@ -130,6 +148,8 @@ class Problem {
         residuals(x, offsets_, rk);
         for (int i = 0; i < n; ++i)
           for (int j = 0; j < 4; ++j) Jg[static_cast<size_t>(i)](j, k) = (rk[4 * i + j] - r[4 * i + j]) / h;
+        for (int i = 0; i < m; ++i)
+          for (int j = 0; j < 2; ++j) Jk[static_cast<size_t>(i)](j, k) = (rk[at + 2 * i + j] - r[at + 2 * i + j]) / h;
       }
       // View poses: a residual depends on its own view's pose only, so perturbing parameter j of
       // every view at once gives all views' columns j in one evaluation.
@@ -140,6 +160,9 @@ class Problem {
         residuals(x, offsets_, rk);
         for (int i = 0; i < n; ++i)
           for (int q = 0; q < 4; ++q) Jg[static_cast<size_t>(i)](q, L_.shared() + j) = (rk[4 * i + q] - r[4 * i + q]) / h;
+        for (int i = 0; i < m; ++i)
+          for (int q = 0; q < 2; ++q)
+            Jk[static_cast<size_t>(i)](q, L_.shared() + j) = (rk[at + 2 * i + q] - r[at + 2 * i + q]) / h;
       }
       // Points likewise: each residual depends on its own point only.
       if (options_.refine_points) {
@@ -176,6 +199,18 @@ class Problem {
           B[static_cast<size_t>(i)] = J.transpose() * Jp[static_cast<size_t>(i)];
           C[static_cast<size_t>(i)] = Jp[static_cast<size_t>(i)].transpose() * Jp[static_cast<size_t>(i)] + prior_w * Eigen::Matrix3d::Identity();
           ep[static_cast<size_t>(i)] = Jp[static_cast<size_t>(i)].transpose() * ri + prior_w * o;
+        }
+      }
+      for (int i = 0; i < m; ++i) {
+        const int v = view_of_corner_[static_cast<size_t>(i)];
+        for (int c = 0; c < nc; ++c) index[static_cast<size_t>(c)] = L_.compact_to_global(v, c);
+        const auto& J = Jk[static_cast<size_t>(i)];
+        const Eigen::Map<const Eigen::Vector2d> ri(&r[at + 2 * static_cast<size_t>(i)]);
+        const Eigen::MatrixXd JtJ = J.transpose() * J;
+        const Eigen::VectorXd Jtr = J.transpose() * ri;
+        for (int a = 0; a < nc; ++a) {
+          eg(index[static_cast<size_t>(a)]) += Jtr(a);
+          for (int b = 0; b < nc; ++b) A(index[static_cast<size_t>(a)], index[static_cast<size_t>(b)]) += JtJ(a, b);
         }
       }
       bool improved = false;
@@ -249,6 +284,12 @@ class Problem {
         ++i;
       }
     }
+    double sk = 0.0;
+    for (size_t k = 0; k < corner_base_.size(); ++k) {
+      sk += r[4 * base_.size() + 2 * k] * r[4 * base_.size() + 2 * k] +
+            r[4 * base_.size() + 2 * k + 1] * r[4 * base_.size() + 2 * k + 1];
+    }
+    result.corner_rms_px = corner_base_.empty() ? 0.0 : std::sqrt(sk / static_cast<double>(corner_base_.size()));
     const double count = std::max<size_t>(1, base_.size());
     result.camera_rms_px = std::sqrt(sc / count);
     result.projector_rms_px = std::sqrt(sp / count);
@@ -264,6 +305,9 @@ class Problem {
   std::vector<int> view_of_;
   std::vector<cv::Vec3d> base_;
   std::vector<cv::Point2d> cam_obs_, prj_obs_;
+  std::vector<int> view_of_corner_;
+  std::vector<cv::Vec3d> corner_base_;
+  std::vector<cv::Point2d> corner_obs_;
   std::vector<double> x_;
   std::vector<cv::Vec3d> offsets_;
 };

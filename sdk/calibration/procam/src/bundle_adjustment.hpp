@@ -19,6 +19,11 @@ struct BundleView {
   RigidTransform cam_from_board;
   std::vector<cv::Point3f> board;  // adjusted in place when points are refined
   std::vector<cv::Point2f> cam, prj;
+  // Camera-only observations of exactly known board points (the printed checkerboard's corners,
+  // seen in the white-light image of the same pose): they tie each pose and the camera to the
+  // board's metric layout. Never moved.
+  std::vector<cv::Point3f> corner_board;
+  std::vector<cv::Point2f> corners;
 };
 
 struct BundleOptions {
@@ -33,6 +38,7 @@ struct BundleResult {
   double projector_rms_px = 0.0;
   double stereo_rms_px = 0.0;  // over both devices' residuals together
   double point_shift_rms = 0.0;  // how far the points moved (rig units)
+  double corner_rms_px = 0.0;    // the checkerboard corners (0 when there are none)
   int iterations = 0;
 };
 

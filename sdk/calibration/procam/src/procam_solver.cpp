@@ -237,7 +237,9 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
   std::vector<procam::BundleView> bundle;
   for (WorkingView& v : views) {
     v.cam_from_board = procam::refine_board_pose(rig, v.cam_from_board, v.board, v.cam, v.prj);
-    bundle.push_back({v.cam_from_board, v.board, v.cam, v.prj});
+    procam::BundleView b{v.cam_from_board, v.board, v.cam, v.prj, {}, {}};
+    if (options.refine_with_corners) b.corner_board = options.board.corner_points(), b.corners = v.obs->corners;
+    bundle.push_back(std::move(b));
   }
   procam::BundleOptions bundle_options;
   bundle_options.refine_points = options.refine_board_points;

@@ -80,27 +80,9 @@ class RigA : public ::testing::Test {
   static const RigCalibration& ours() { return calibration_->rig; }
   static const RigCalibration& ref() { return reference_; }
 
-  // How much larger our reconstruction is than the reference's: the reference nodes triangulated
-  // with our rig against the same nodes in the reference's own camera frame (worldPts). The
-  // reference turns out ~8% smaller than its board's stated 24 mm squares (docs/calibration.md).
-  static double scale_to_reference() {
-    cv::FileStorage fs(kRigA + "/calibration.yml", cv::FileStorage::READ);
-    cv::FileNode cam = fs["camImgPts"], prj = fs["prjImgPts"], world = fs["worldPts"];
-    double ours_sum = 0.0, theirs_sum = 0.0;
-    for (int k = 0; k < 8; ++k) {
-      cv::Mat c, p, w;
-      cam[k] >> c, prj[k] >> p, world[k] >> w;
-      c.convertTo(c, CV_64F), p.convertTo(p, CV_64F), w.convertTo(w, CV_64F);
-      std::vector<cv::Point3d> a, b;
-      for (int i = 0; i < c.rows; ++i) {
-        a.push_back(triangulate(ours(), {c.at<double>(i, 0) - 1, c.at<double>(i, 1) - 1},
-                                {p.at<double>(i, 0) - 1, p.at<double>(i, 1) - 1}));
-        b.emplace_back(w.at<double>(i, 0), w.at<double>(i, 1), w.at<double>(i, 2));
-      }
-      for (size_t i = 1; i < a.size(); ++i) ours_sum += cv::norm(a[i] - a[0]), theirs_sum += cv::norm(b[i] - b[0]);
-    }
-    return ours_sum / theirs_sum;
-  }
+  // How much larger our reconstruction is than the reference's. The reference turns out ~8%
+  // smaller than its board's stated 24 mm squares (docs/calibration.md).
+  static double scale_to_reference() { return rig_a_check::scale_to_reference(kRigA, ours()); }
 
   static std::unique_ptr<LinkedFolder> folder_;
   static std::unique_ptr<ProcamCalibration> calibration_;

@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
     else if (key == "k") options.distortion_coefficients = static_cast<int>(value);
     else if (key == "square") options.board.square_size = value;
     else if (key == "loo") leave_one_out = value != 0.0;
+    else if (key == "corners") options.refine_with_corners = value != 0.0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
   const ProcamCalibration cal = calibrate_procam(load_procam_views(dir, ids), options,
@@ -76,12 +77,39 @@ int main(int argc, char** argv) {
   const PatternDescriptor pattern = make_pattern(options.projector_size, options.canvas_size);
   const auto sheet = rig_a_check::object_nodes(dir, 9, pattern);
   const auto cylinder = rig_a_check::object_nodes(dir, 10, pattern);
-  for (const auto& [name, rig] : {std::pair<const char*, const RigCalibration*>{"ours", &ours}, {"reference", &ref}}) {
-    const PlaneFit p = fit_plane(rig_a_check::triangulate_nodes(*rig, sheet));
-    const CylinderFit c = fit_cylinder(rig_a_check::triangulate_nodes(*rig, cylinder));
+  PlaneFit planes[2];
+  CylinderFit cylinders[2];
+  for (int k = 0; k < 2; ++k) {
+    const RigCalibration& rig = k == 0 ? ours : ref;
+    planes[k] = fit_plane(rig_a_check::triangulate_nodes(rig, sheet));
+    cylinders[k] = fit_cylinder(rig_a_check::triangulate_nodes(rig, cylinder));
     std::printf("%-9s view 09 plane RMS %.3f mm (%d of %zu nodes) | view 10 cylinder RMS %.3f mm, radius %.1f mm (%d of %zu nodes)\n",
-                name, p.rms, p.inliers, sheet.size(), c.rms, c.radius, c.inliers, cylinder.size());
+                k == 0 ? "ours" : "reference", planes[k].rms, planes[k].inliers, sheet.size(), cylinders[k].rms,
+                cylinders[k].radius, cylinders[k].inliers, cylinder.size());
   }
+  const double scale = rig_a_check::scale_to_reference(dir, ours);
+  std::printf("scale: our reconstruction / the reference's = %.4f\n", scale);
+
+  // Issue 9's bars, one line each.
+  // Two-sided bars compare |value| with the limit; one-sided ones (errors, "as good as") value.
+  auto bar = [](const char* name, double value, double limit, const char* unit, bool two_sided = true) {
+    const bool met = (two_sided ? std::abs(value) : value) <= limit;
+    std::printf("  %-46s %8.3f %-4s (bar %s%.2f) %s\n", name, value, unit, two_sided ? "+-" : "<=", limit, met ? "met" : "MISSED");
+  };
+  auto worst = [](double a, double b) { return std::abs(a) > std::abs(b) ? a : b; };
+  std::printf("bars:\n");
+  bar("stereo RMS", cal.stereo_rms_px, 0.30, "px", false);
+  bar("camera focal (worst of fx, fy)", worst(pct(ours.camera.fx, ref.camera.fx), pct(ours.camera.fy, ref.camera.fy)), 2.0, "%");
+  bar("projector focal (worst of fx, fy)", worst(pct(ours.projector.fx, ref.projector.fx), pct(ours.projector.fy, ref.projector.fy)), 2.0, "%");
+  bar("camera principal point", std::hypot(ours.camera.cx - ref.camera.cx, ours.camera.cy - ref.camera.cy), 10.0, "px");
+  bar("projector principal point", std::hypot(ours.projector.cx - ref.projector.cx, ours.projector.cy - ref.projector.cy), 30.0, "px");
+  bar("T length", pct(cv::norm(t), cv::norm(tr)), 3.0, "%");
+  bar("T length at the reference's scale", pct(cv::norm(t) / scale, cv::norm(tr)), 3.0, "%");
+  bar("T direction", angle, 2.0, "deg");
+  bar("R", rotation_angle_between(ours.prj_from_cam.R, ref.prj_from_cam.R) * 180.0 / CV_PI, 1.0, "deg");
+  bar("view 09 plane RMS vs reference", pct(planes[0].rms, planes[1].rms), 10.0, "%", false);
+  bar("view 10 cylinder RMS vs reference", pct(cylinders[0].rms, cylinders[1].rms), 10.0, "%", false);
+  bar("view 10 cylinder RMS vs reference, same scale", pct(cylinders[0].rms / scale, cylinders[1].rms), 10.0, "%", false);
   if (leave_one_out) {
     // The observations are made once; each run leaves one view out.
     const GridDecoder decoder(make_pattern(options.projector_size, options.canvas_size), options.decoder);

@@ -35,4 +35,28 @@ inline std::vector<cv::Point3d> triangulate_nodes(const RigCalibration& rig, con
   return points;
 }
 
+// How much larger `rig` reconstructs than the reference calibration: the reference's own nodes
+// (camImgPts, prjImgPts of views 1-8) triangulated with `rig`, against the same nodes in the
+// reference's camera frame (worldPts), compared by their spread (distances to each view's first
+// node). 1 when both rigs share a scale.
+inline double scale_to_reference(const std::string& dir, const RigCalibration& rig) {
+  cv::FileStorage fs(dir + "/calibration.yml", cv::FileStorage::READ);
+  cv::FileNode cam = fs["camImgPts"], prj = fs["prjImgPts"], world = fs["worldPts"];
+  double ours_sum = 0.0, theirs_sum = 0.0;
+  for (int k = 0; k < static_cast<int>(cam.size()); ++k) {
+    cv::Mat c, p, w;
+    cam[k] >> c, prj[k] >> p, world[k] >> w;
+    c.convertTo(c, CV_64F), p.convertTo(p, CV_64F), w.convertTo(w, CV_64F);
+    std::vector<cv::Point3d> a, b;
+    for (int i = 0; i < c.rows; ++i) {
+      // 1-based pixels in the file.
+      a.push_back(triangulate(rig, {c.at<double>(i, 0) - 1, c.at<double>(i, 1) - 1},
+                              {p.at<double>(i, 0) - 1, p.at<double>(i, 1) - 1}));
+      b.emplace_back(w.at<double>(i, 0), w.at<double>(i, 1), w.at<double>(i, 2));
+    }
+    for (size_t i = 1; i < a.size(); ++i) ours_sum += cv::norm(a[i] - a[0]), theirs_sum += cv::norm(b[i] - b[0]);
+  }
+  return theirs_sum > 0.0 ? ours_sum / theirs_sum : 0.0;
+}
+
 }  // namespace gridlight::rig_a_check

@@ -26,7 +26,8 @@
 //  7. bundle     A bundle adjustment of everything above plus every board point, each held near
 //                where it was lifted by a prior (a real board is not flat to the millimetre; the
 //                reference tool does the same). With refine_board_points off, it only polishes
-//                the planar solution.
+//                the planar solution. The checkerboard corners take part too (camera only, at
+//                their printed positions), tying poses and camera to the board's metric layout.
 // Pixels are 0-based (OpenCV) throughout; save_rig converts for the ProCamCalib format.
 
 #include <opencv2/core.hpp>
@@ -81,6 +82,9 @@ struct ProcamCalibrationOptions {
   // false keeps the board strictly planar.
   bool refine_board_points = true;
   double board_point_sigma = 1.0;
+  // The checkerboard corners join the bundle adjustment as camera observations of exactly known
+  // board points, at the same pose as the grid nodes (both images show one pose).
+  bool refine_with_corners = true;
   // A view needs this many nodes left after filtering to join the projector and stereo stages.
   int min_nodes_per_view = 15;
   // Fewer usable views than this is an error (3 is the least that fixes a pinhole from planes).
