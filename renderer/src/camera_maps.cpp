@@ -21,10 +21,10 @@ CameraIntrinsics scale_intrinsics(const CameraIntrinsics& in, cv::Size size) {
   return out;
 }
 
-cv::Mat undistortion_map(const CameraIntrinsics& camera, const CameraIntrinsics& output) {
-  cv::Mat map, unused;
+UndistortionMap undistortion_map(const CameraIntrinsics& camera, const CameraIntrinsics& output) {
+  UndistortionMap map;
   cv::initUndistortRectifyMap(camera.K(), camera.distortion_mat(), cv::noArray(), output.K(), output.image_size,
-                              CV_32FC2, map, unused);
+                              CV_16SC2, map.xy, map.frac);
   return map;
 }
 

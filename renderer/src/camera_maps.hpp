@@ -14,8 +14,13 @@ namespace gridlight::detail {
 CameraIntrinsics scale_intrinsics(const CameraIntrinsics& intrinsics, cv::Size size);
 
 // For each pixel of the ideal pinhole image `output` (same K as `camera` scaled to its size,
-// no distortion), where it lies in the raw image of `camera` (cv::initUndistortRectifyMap).
-cv::Mat undistortion_map(const CameraIntrinsics& camera, const CameraIntrinsics& output);
+// no distortion), where it lies in the raw image of `camera` (cv::initUndistortRectifyMap), in
+// cv::remap's fixed-point form (1/32 px).
+struct UndistortionMap {
+  cv::Mat xy;    // CV_16SC2
+  cv::Mat frac;  // CV_16UC1
+};
+UndistortionMap undistortion_map(const CameraIntrinsics& camera, const CameraIntrinsics& output);
 
 // Pinhole rendering for distorted output: content is rendered on `canvas` (the output's fx, fy,
 // with the principal point shifted and the size grown so the whole distorted field of view fits),

@@ -9,6 +9,7 @@
 #include "gridlight/renderer/renderer.hpp"
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -79,6 +80,7 @@ struct Renderer::Impl {
   bool gl_ready = false;
   std::string gl_renderer, gl_version;
   int samples = 0;
+  int max_texture_side = 0;
 
   detail::ScenePass scene;
   detail::ImagePass image_pass;
@@ -87,7 +89,9 @@ struct Renderer::Impl {
   detail::Framebuffer canvas_fb;  // distorted output: pinhole canvas with depth
   detail::Framebuffer canvas_texture_fb;
   detail::GpuImage background;
-  detail::GpuMap undistort_map, warp_map;
+  detail::GpuMap warp_map;
+  detail::UndistortionMap undistort_map;
+  cv::Mat undistorted;  // the background after undistortion, at the output size
   CameraIntrinsics undistort_key, warp_key;
   CameraIntrinsics canvas;
   GLuint final_fbo = 0;
@@ -111,7 +115,6 @@ struct Renderer::Impl {
       image_pass.destroy(gl);
       for (detail::Framebuffer* fb : {&scene_fb, &output_fb, &canvas_fb, &canvas_texture_fb}) fb->destroy(gl);
       background.destroy(gl);
-      undistort_map.destroy(gl);
       warp_map.destroy(gl);
     } catch (const std::exception&) {
       // The context could not be made current (host context gone): the driver frees the objects
@@ -138,6 +141,7 @@ struct Renderer::Impl {
       throw InvalidArgument("renderer size " + size_text(options.size) + " exceeds what " + gl_renderer +
                             " allows: " + std::to_string(limit) + " pixels per side");
     }
+    max_texture_side = max_texture;
     samples = options.msaa_samples > 1 ? std::min(options.msaa_samples, max_samples) : 0;
     if (samples < 2) samples = 0;
     scene_fb.create(gl, options.size, samples, true, false);
@@ -176,17 +180,30 @@ struct Renderer::Impl {
     gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
   }
 
-  void render_pinhole(const CameraFrame& frame, const CameraIntrinsics& out, bool undistort,
-                      detail::SceneCamera& camera, StageTimer& timer, StageTimings& timings) {
-    if (undistort && !detail::same_camera(undistort_key, frame.intrinsics)) {
-      undistort_map.upload(gl, detail::undistortion_map(frame.intrinsics, out));
+  // The background goes up as it will be shown: undistorted on the CPU with cv::remap (SIMD,
+  // about a millisecond at 640x480), which on llvmpipe is several times cheaper than a per-pixel
+  // map lookup in a shader, and leaves the plain textured-triangle path for every mode.
+  void upload_background(const CameraFrame& frame, const CameraIntrinsics& out, bool undistort) {
+    if (frame.image.empty()) return;
+    if (!undistort) {
+      background.upload(gl, frame.image);
+      return;
+    }
+    if (!detail::same_camera(undistort_key, frame.intrinsics)) {
+      undistort_map = detail::undistortion_map(frame.intrinsics, out);
       undistort_key = frame.intrinsics;
     }
+    cv::remap(frame.image, undistorted, undistort_map.xy, undistort_map.frac, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+              options.clear_color);
+    background.upload(gl, undistorted);
+  }
+
+  void render_pinhole(bool with_background, const CameraIntrinsics& out,
+                      detail::SceneCamera& camera, StageTimer& timer, StageTimings& timings) {
     const cv::Vec4f clear_colour = clear_rgba(options.clear_color);
     clear(scene_fb, clear_colour);
-    if (!frame.image.empty()) {
-      image_pass.draw(gl, {background.texture, background.size, false}, undistort ? undistort_map.texture : 0,
-                      options.size, clear_colour);
+    if (with_background) {
+      image_pass.draw(gl, {background.texture, background.size, false}, 0, options.size, clear_colour);
     }
     timer.lap(timings, "background");
     camera.projection = gl_projection_matrix(out, options.near_plane, options.far_plane);
@@ -200,7 +217,7 @@ struct Renderer::Impl {
     timer.lap(timings, "composite");
   }
 
-  void render_distorted(const CameraFrame& frame, const CameraIntrinsics& out, detail::SceneCamera& camera,
+  void render_distorted(bool with_background, const CameraIntrinsics& out, detail::SceneCamera& camera,
                         StageTimer& timer, StageTimings& timings) {
     if (!detail::same_camera(warp_key, out) || !canvas_fb.valid()) {
       detail::DistortedContentWarp warp = detail::distorted_content_warp(out, max_side());
@@ -219,7 +236,7 @@ struct Renderer::Impl {
     blit(canvas_fb, canvas_texture_fb);
     const cv::Vec4f clear_colour = clear_rgba(options.clear_color);
     clear(output_fb, clear_colour);
-    if (!frame.image.empty()) {
+    if (with_background) {
       image_pass.draw(gl, {background.texture, background.size, false}, 0, options.size, clear_colour);
     }
     timer.lap(timings, "background");
@@ -402,23 +419,29 @@ FrameResult Renderer::render(const CameraFrame& frame) {
     }
   }
   Impl& r = *impl_;
+  if (frame.image.cols > r.max_texture_side || frame.image.rows > r.max_texture_side) {
+    throw InvalidArgument("frame image " + size_text(frame.image.size()) + " exceeds what " + r.gl_renderer +
+                          " can sample: " + std::to_string(r.max_texture_side) + " pixels per side");
+  }
   FrameResult result;
   result.backend = r.platform->name();
   ContextScope scope(*r.platform);
-  if (!frame.image.empty()) r.background.upload(r.gl, frame.image);
-  timer.lap(result.timings, "upload");
-
   const CameraIntrinsics out = detail::scale_intrinsics(frame.intrinsics, r.options.size);
   const bool distorted = frame.intrinsics.has_distortion();
+  const bool distort_content = distorted && r.options.distortion == DistortionMode::kDistortContent;
+  const bool undistort = distorted && r.options.distortion == DistortionMode::kUndistortBackground;
+  r.upload_background(frame, out, undistort);
+  timer.lap(result.timings, "upload");
+
   detail::SceneCamera camera;
   camera.view = gl_view_matrix(frame.cam_from_world);
   camera.camera_centre_in_world = frame.cam_from_world.target_origin_in_source();
   r.final_fbo = 0;
-  if (distorted && r.options.distortion == DistortionMode::kDistortContent) {
-    r.render_distorted(frame, out, camera, timer, result.timings);
+  const bool with_background = !frame.image.empty();
+  if (distort_content) {
+    r.render_distorted(with_background, out, camera, timer, result.timings);
   } else {
-    const bool undistort = distorted && r.options.distortion == DistortionMode::kUndistortBackground;
-    r.render_pinhole(frame, out, undistort, camera, timer, result.timings);
+    r.render_pinhole(with_background, out, camera, timer, result.timings);
   }
   detail::check_gl(r.gl, "rendering a frame");
   result.timings.add("total", total.lap());

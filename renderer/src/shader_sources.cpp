@@ -106,7 +106,8 @@ const char* const kImageCopyFragmentShader = R"(#version 330 core
 in vec2 v_uv;
 uniform sampler2D u_image;
 out vec4 o_color;
-void main() { o_color = texture(u_image, v_uv); }
+// Opaque: a BGRA camera image's alpha must not leak into RGBA readback.
+void main() { o_color = vec4(texture(u_image, v_uv).rgb, 1.0); }
 )";
 
 const char* const kImageFragmentShader = R"(#version 330 core

@@ -139,6 +139,9 @@ TEST(Errors, BadFramesAndReadback) {
   EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(frame); }), "64x47");
   frame.image = cv::Mat(48, 64, CV_32FC3);
   EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(frame); }), "CV_8UC3");
+  // A camera image larger than any texture the driver can hold.
+  CameraFrame huge{test::pinhole({40000, 8}, 100, 100, 20000, 4), RigidTransform::identity(), cv::Mat(8, 40000, CV_8UC1)};
+  EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(huge); }), "40000x8 exceeds");
   frame.image = cv::Mat();
   frame.intrinsics.fx = 0;
   EXPECT_THROW(renderer.render(frame), InvalidArgument);

@@ -18,6 +18,8 @@
 #include <memory>
 #include <sstream>
 
+#include <sys/resource.h>
+
 #include "cli_util.hpp"
 #include "command_registry.hpp"
 #include "gridlight/calibration/rig_file.hpp"
@@ -108,6 +110,14 @@ RigidTransform automatic_pose(const Bounds& bounds, const CameraIntrinsics& came
   RigidTransform pose;
   pose.t = cv::Vec3d(0, 0, distance) - bounds.centre();
   return pose;
+}
+
+// CPU time of the whole process (llvmpipe's threads included), in ms: on a shared machine the
+// wall-clock frame rate says more about the neighbours than about the renderer.
+double process_cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e3;
 }
 
 int run_render(const RenderArgs& a) {
@@ -202,6 +212,7 @@ int run_render(const RenderArgs& a) {
       renderer.read_pixels(buffer.data(), PixelFormat::kBgr8);
     }
     StageTimings total;
+    const double cpu_start = process_cpu_ms();
     StageTimer timer;
     for (int i = 0; i < a.repeat; ++i) {
       FrameResult r = renderer.render(frame);
@@ -209,7 +220,9 @@ int run_render(const RenderArgs& a) {
       for (const auto& s : r.timings.stages) total.add(s.stage, s.milliseconds / a.repeat);
     }
     const double ms = timer.lap() / a.repeat;
-    std::printf("%d frames: %.2f ms per frame (render + BGR readback), %.1f frames/s\n", a.repeat, ms, 1000.0 / ms);
+    const double cpu_ms = (process_cpu_ms() - cpu_start) / a.repeat;
+    std::printf("%d frames: %.2f ms per frame (render + BGR readback), %.1f frames/s; CPU %.2f ms per frame (all threads)\n",
+                a.repeat, ms, 1000.0 / ms, cpu_ms);
     std::printf("per frame (CPU side; the GPU works asynchronously until readback): render %.2f ms, readback %.2f ms\n",
                 total.get("total"), total.get("readback"));
   }
