@@ -10,6 +10,7 @@
 // Built only where the calibration module is (it needs the structured-light decoder).
 #if __has_include("gridlight/calibration/procam_calibration.hpp")
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -67,16 +68,22 @@ int run_calibrate(const CalibrateArgs& a) {
               options.board.squares.width, options.board.squares.height, options.board.square_size,
               options.projector_size.width, options.projector_size.height,
               options.canvas_size.empty() ? " (dense pattern)" : " (cropped pattern)");
+  std::vector<int> reported;  // views whose skip the progress line already said
   const ProcamCalibration cal = calibrate_procam(
-      load_procam_views(a.dir, ids), options, [](const ProcamViewObservations& o, const std::string& reason) {
+      load_procam_views(a.dir, ids), options, [&reported](const ProcamViewObservations& o, const std::string& reason) {
         if (reason.empty()) {
           std::printf("view %02d: %zu corners, %zu grid nodes\n", o.id, o.corners.size(), o.nodes.size());
         } else {
           std::printf("view %02d: skipped: %s\n", o.id, reason.c_str());
+          reported.push_back(o.id);
         }
         std::fflush(stdout);
       });
-  for (const SkippedView& s : cal.skipped) std::printf("skipped view %02d: %s\n", s.id, s.reason.c_str());
+  for (const SkippedView& s : cal.skipped) {
+    if (std::find(reported.begin(), reported.end(), s.id) == reported.end()) {
+      std::printf("view %02d: skipped: %s\n", s.id, s.reason.c_str());
+    }
+  }
   std::printf("view | board px | camera px | projector px | stereo px | nodes used\n");
   for (const ProcamViewErrors& v : cal.views) {
     std::printf("  %02d | %8.3f | %9.3f | %12.3f | %9.3f | %d of %d\n", v.id, v.board_rms_px, v.camera_rms_px,

@@ -4,8 +4,9 @@
 //
 // Method (each stage timed in ProcamCalibration::timings):
 //  1. board      The checkerboard's inner corners in the white-light image
-//                (cv::findChessboardCornersSB, refined with cv::cornerSubPix). Views without a
-//                board, or with a different board size, are skipped with the reason.
+//                (cv::findChessboardCornersSB; the classic detector + cv::cornerSubPix as the
+//                fallback), ordered from the dark end (see procam_observation.cpp). Views
+//                without a board, or with a different board size, are skipped with the reason.
 //  2. camera     cv::calibrateCamera on the corners: camera intrinsics and one board pose per
 //                view. Views that reproject far worse than the rest are dropped and the camera
 //                is recalibrated (a mis-ordered corner set would otherwise bend it).
