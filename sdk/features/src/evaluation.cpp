@@ -46,10 +46,12 @@ class PointGrid {
 
  private:
   long cell_index(double v) const { return static_cast<long>(std::floor(v / cell_)); }
-  static long long pack(long x, long y) { return (static_cast<long long>(x) << 32) ^ static_cast<long long>(y & 0xffffffff); }
-  long long key(const cv::Point2d& p) const { return pack(cell_index(p.x), cell_index(p.y)); }
+  static unsigned long long pack(long x, long y) {
+    return (static_cast<unsigned long long>(x) << 32) ^ (static_cast<unsigned long long>(y) & 0xffffffffull);
+  }
+  unsigned long long key(const cv::Point2d& p) const { return pack(cell_index(p.x), cell_index(p.y)); }
   double cell_;
-  std::unordered_map<long long, std::vector<int>> cells_;
+  std::unordered_map<unsigned long long, std::vector<int>> cells_;
 };
 
 }  // namespace

@@ -6,6 +6,10 @@
 
 #include "parallel.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace gridlight::surf_detail {
 namespace {
 
@@ -59,6 +63,15 @@ float hessian_at(const IntegralImage& ii, const FilterShape& f, int x, int y, fl
 // Fills rows [y_begin, y_end) of a response map as wide as the integral image, where the filter
 // fits; other cells are left untouched (find_maxima's margins never read them). The inner loop reads 32 integral entries at fixed offsets from the
 // centre column and is written so that GCC vectorises it (independent iterations, no branches).
+// Most of the detector's time is here: on x86-64 with GCC an AVX2 clone (8 lanes instead of SSE2's
+// 4) is chosen at run time where the CPU has it; the build itself stays baseline x86-64.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define GRIDLIGHT_SURF_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define GRIDLIGHT_SURF_CLONES
+#endif
+
+GRIDLIGHT_SURF_CLONES
 void hessian_rows(const IntegralImage& ii, const FilterShape& f, int y_begin, int y_end, float* map) {
   const int width = ii.width;
   const int l = f.lobe, h = f.half, m = (f.lobe - 1) / 2;
@@ -157,6 +170,18 @@ void neighbourhood(const OctaveContext& ctx, int layer, int x, int y, float out[
     for (int dx = -1; dx <= 1; ++dx) out[dy + 1][dx + 1] = hessian_at(*ctx.ii, f, x + dx, y + dy);
 }
 
+// True when one of the 8 values at p exceeds the threshold.
+inline bool any_above(const float* p, float threshold) {
+#if defined(__SSE2__)
+  const __m128 t = _mm_set1_ps(threshold);
+  return _mm_movemask_ps(_mm_or_ps(_mm_cmpgt_ps(_mm_loadu_ps(p), t), _mm_cmpgt_ps(_mm_loadu_ps(p + 4), t))) != 0;
+#else
+  bool any = false;
+  for (int k = 0; k < 8; ++k) any |= p[k] > threshold;
+  return any;
+#endif
+}
+
 // Maxima of inner `layer` in rows [y_begin, y_end), appended in row-major order.
 void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, std::vector<cv::KeyPoint>& out) {
   const IntegralImage& ii = *ctx.ii;
@@ -174,14 +199,10 @@ void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, st
     const float* row = above + width;
     const float* below = row + width;
     for (int x = x_begin; x < x_end; ++x) {
-      // Almost every response is below the threshold: test blocks of 8 in one vectorised pass.
-      if (x + 8 <= x_end) {
-        bool any = false;
-        for (int k = 0; k < 8; ++k) any |= row[x + k] > threshold;
-        if (!any) {
-          x += 7;
-          continue;
-        }
+      // Almost every response is below the threshold: skip blocks of 8 that hold none above it.
+      if (x + 8 <= x_end && !any_above(row + x, threshold)) {
+        x += 7;
+        continue;
       }
       const float v = row[x];
       if (!(v > threshold)) continue;

@@ -156,6 +156,21 @@ TEST(Surf, DetectThenComputeEqualsDetectAndCompute) {
   EXPECT_TRUE(identical(joint, split));
 }
 
+TEST(Surf, DescriptorOfAKeypointDoesNotDependOnTheOthers) {
+  // Described alone (no shared box images get prepared) or with 2000 others: the same bits.
+  const cv::Mat& image = test::graf_640();
+  const Result all = run(image, at(400));
+  ASSERT_GT(all.keypoints.size(), 500u);
+  cv::Ptr<Surf> surf = Surf::create(at(400));
+  for (std::size_t i : {std::size_t{0}, all.keypoints.size() / 2, all.keypoints.size() - 1}) {
+    std::vector<cv::KeyPoint> one = {all.keypoints[i]};
+    cv::Mat descriptor;
+    surf->compute(image, one, descriptor);
+    ASSERT_EQ(descriptor.rows, 1);
+    EXPECT_EQ(cv::norm(descriptor, all.descriptors.row(static_cast<int>(i)), cv::NORM_INF), 0.0) << i;
+  }
+}
+
 TEST(Surf, IsDeterministicForAnyThreadCount) {
   const cv::Mat& image = test::graf_640();
   SurfOptions options = at(300);
