@@ -15,21 +15,28 @@
 //  3. crossings  Every crossing of a vertical and a horizontal curve is a node candidate; its
 //                sub-pixel position is the intersection of two local line fits (one per stripe),
 //                which uses ~20 centre samples instead of the few pixels of a skeleton junction.
-//  4. colours    Each curve's colour is voted from all its samples (background taken from beside
-//                the stripe and subtracted), after a per-frame calibration: the hues of the
-//                curves of each family are clustered into 4 (k-means on the hue circle, seeded by
-//                the nominal hues), so projector, camera and surface colour casts are absorbed by
-//                the frame itself instead of fixed thresholds.
+//                Crossings where a stripe does not continue on both sides (three arms, typical of
+//                a stripe ending at an occlusion edge beside another surface's stripe) are
+//                dropped without a rig and held to a stricter epipolar test with one.
+//  4. colours    Each curve's colour is voted from all its samples (the colour integrated across
+//                the stripe minus the background beside it: lateral chromatic aberration shifts
+//                the channels apart, so the centre pixel alone drifts in hue across the frame),
+//                after a per-frame calibration: the hues of the curves of each family are
+//                clustered into 4 (k-means on the hue circle, seeded by the nominal hues, keeping
+//                their cyclic order), and after a first decode the decoded curves teach each
+//                class its hue and everything is decoded again.
 //  5. code       Neighbouring curves (from the order of crossings along the other family) must
 //                carry consecutive stripe indices. A weighted union-find fixes relative indices
-//                over whole connected sets of stripes; the absolute offset of each set is the one
-//                where the De Bruijn sequence best agrees with the curves' colours. This is the
+//                over connected sets of stripes; the absolute offset of each set is the one where
+//                the De Bruijn sequence best agrees with the curves' colours. Two sets that decode
+//                on their own are joined only when their codes agree with the link (occlusion
+//                edges); sets that fail get further passes over stronger links only. This is the
 //                thesis' window decoding, Hamming amendment and neighbour consistency done once
 //                per set of stripes instead of per node: a single wrong colour no longer
 //                mislabels a node, it is outvoted (and counted as amended).
 //  6. epipolar   With a rig, nodes farther than max_epipolar_px from their epipolar line are
-//                rejected; a stripe set whose nodes are mostly off their lines is re-decoded at
-//                the offset the epipolar geometry prefers (disambiguation).
+//                rejected. (No re-decoding at the offset the epipolar geometry would prefer yet:
+//                a wrong set offset is rejected, not repaired.)
 
 #include <opencv2/core.hpp>
 
@@ -72,7 +79,7 @@ class GridDecoder {
  public:
   explicit GridDecoder(PatternDescriptor pattern, GridDecoderOptions options = {});
 
-  // Enables the epipolar constraint (rejection and disambiguation). Checks the rig.
+  // Enables the epipolar constraint (rejection of nodes off their epipolar lines). Checks the rig.
   void set_rig(const RigCalibration& rig);
   const std::optional<RigCalibration>& rig() const { return rig_; }
   const PatternDescriptor& pattern() const { return pattern_; }
