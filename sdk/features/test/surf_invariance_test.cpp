@@ -81,11 +81,12 @@ TEST_F(Invariance, RotationsInFifteenDegreeSteps) {
     const PairScore s = score(*reference_, detect(t.image, options_at(400)), t.h);
     // Right angles resample nothing and the box filters turn into themselves; other angles blur
     // every pixel and box filters respond least like the rotated ones at odd multiples of 45
-    // degrees (measured: repeatability 50-67%, match rate 20-25%, precision 87-93%).
+    // degrees (measured: right angles 100% everywhere; otherwise repeatability 49.5-66%, match
+    // rate 24-43.5%, precision 85.4-92.5%).
     const bool right_angle = degrees % 90 == 0;
-    EXPECT_GE(s.repeatability_percent, right_angle ? 90.0 : 45.0) << degrees << " degrees";
-    EXPECT_GE(match_rate(s), right_angle ? 60.0 : 15.0) << degrees << " degrees";
-    EXPECT_GE(s.precision_percent, right_angle ? 95.0 : 83.0) << degrees << " degrees";
+    EXPECT_GE(s.repeatability_percent, right_angle ? 98.0 : 45.0) << degrees << " degrees";
+    EXPECT_GE(match_rate(s), right_angle ? 98.0 : 20.0) << degrees << " degrees";
+    EXPECT_GE(s.precision_percent, right_angle ? 98.0 : 82.0) << degrees << " degrees";
   }
 }
 
@@ -93,9 +94,10 @@ TEST_F(Invariance, ScalesFromHalfToDouble) {
   for (double scale : {0.5, 0.7, 1.4, 2.0}) {
     const Transformed t = rotate_scale(test::graf_640(), 0.0, scale);
     const PairScore s = score(*reference_, detect(t.image, options_at(400)), t.h);
-    EXPECT_GE(s.repeatability_percent, 50.0) << "scale " << scale;
-    EXPECT_GE(match_rate(s), 10.0) << "scale " << scale;
-    EXPECT_GE(s.precision_percent, 80.0) << "scale " << scale;
+    // Measured: repeatability 72.6-95.9%, match rate 39-80.6%, precision 92.2-98.1%.
+    EXPECT_GE(s.repeatability_percent, 65.0) << "scale " << scale;
+    EXPECT_GE(match_rate(s), 32.0) << "scale " << scale;
+    EXPECT_GE(s.precision_percent, 88.0) << "scale " << scale;
   }
 }
 
@@ -105,8 +107,9 @@ TEST_F(Invariance, BrightnessPlusMinusThirtyPercent) {
     test::graf_640().convertTo(changed, CV_8U, gain);
     const PairScore s = score(*reference_, detect(changed, options_at(400)), cv::Matx33d::eye());
     // Fewer keypoints pass the fixed threshold on a darker image, but those found repeat.
-    EXPECT_GE(s.repeatability_percent, 85.0) << "gain " << gain;
-    EXPECT_GE(match_rate(s), 40.0) << "gain " << gain;
+    // Measured: repeatability 92.6-99.2%, match rate 74.8-84.3%, precision 98.3-98.9%.
+    EXPECT_GE(s.repeatability_percent, 88.0) << "gain " << gain;
+    EXPECT_GE(match_rate(s), 65.0) << "gain " << gain;
     EXPECT_GE(s.precision_percent, 95.0) << "gain " << gain;
   }
 }
@@ -119,8 +122,9 @@ TEST_F(Invariance, GaussianNoiseSigmaFive) {
   test::graf_640().convertTo(wide, CV_16SC1);
   cv::Mat(wide + noise).convertTo(noisy, CV_8U);
   const PairScore s = score(*reference_, detect(noisy, options_at(400)), cv::Matx33d::eye());
-  EXPECT_GE(s.repeatability_percent, 70.0);
-  EXPECT_GE(match_rate(s), 35.0);
+  // Measured: repeatability 91.1%, match rate 86%, precision 98.7%.
+  EXPECT_GE(s.repeatability_percent, 85.0);
+  EXPECT_GE(match_rate(s), 75.0);
   EXPECT_GE(s.precision_percent, 95.0);
 }
 
@@ -131,9 +135,10 @@ TEST_F(Invariance, BoxPhotoRotated) {
   for (int degrees : {30, 105, 200, 285}) {
     const Transformed t = rotate_scale(test::box(), degrees, 1.0);
     const PairScore s = score(box, detect(t.image, options_at(200)), t.h);
+    // Measured: repeatability 51.8-61.9%, match rate 20.4-29.2%, precision 91.2-96.4%.
     EXPECT_GE(s.repeatability_percent, 45.0) << degrees << " degrees";
-    EXPECT_GE(match_rate(s), 10.0) << degrees << " degrees";
-    EXPECT_GE(s.precision_percent, 80.0) << degrees << " degrees";
+    EXPECT_GE(match_rate(s), 15.0) << degrees << " degrees";
+    EXPECT_GE(s.precision_percent, 85.0) << degrees << " degrees";
   }
 }
 
@@ -144,9 +149,9 @@ TEST_F(Invariance, UprightModeIsRotationSensitive) {
   const PairScore small_upright = score(upright, detect(small.image, options_at(400, true)), small.h);
   const PairScore large_upright = score(upright, detect(large.image, options_at(400, true)), large.h);
   const PairScore large_oriented = score(*reference_, detect(large.image, options_at(400)), large.h);
-  // U-SURF copes with a small roll, even better than oriented SURF ...
+  // U-SURF copes with a small roll (measured match rate 59.9%) ...
   EXPECT_GE(match_rate(small_upright), 50.0);
-  // ... but not with a large one, where oriented SURF does.
+  // ... but not with a large one (measured 0%), where oriented SURF does (26.7%).
   EXPECT_LT(match_rate(large_upright), 5.0);
   EXPECT_GT(match_rate(large_oriented), 6.0 * std::max(1.0, match_rate(large_upright)));
 }
