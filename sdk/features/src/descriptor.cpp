@@ -169,8 +169,11 @@ void describe_range(const IntegralImage& ii, const std::vector<cv::KeyPoint>& ke
     const cv::KeyPoint& kp = keypoints[i];
     float* out = descriptors.ptr<float>(static_cast<int>(i));
     const float s = std::max(0.5f, scale_of_size(kp.size));
-    // Farthest any wavelet pixel can be from the centre: half-diagonal of the window plus a wavelet.
-    const float reach = 10.f * 1.4143f * s + s + 3.f;
+    // Farthest a patch box can reach from the centre along x or y: the rotated half-window,
+    // 10s (|cos| + |sin|), plus a box and the bilinear neighbour.
+    const float theta = upright ? 0.f : kp.angle * static_cast<float>(CV_PI / 180.0);
+    const float spread = upright ? 1.f : std::abs(std::cos(theta)) + std::abs(std::sin(theta));
+    const float reach = 10.f * spread * s + s + 3.f;
     const bool inside = kp.pt.x - reach >= 0.f && kp.pt.y - reach >= 0.f &&
                         kp.pt.x + reach <= static_cast<float>(ii.width - 1) &&
                         kp.pt.y + reach <= static_cast<float>(ii.height - 1);

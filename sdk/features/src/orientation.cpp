@@ -131,26 +131,14 @@ float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
 
 }  // namespace
 
-float fast_atan2_degrees(float y, float x) {
-  if (x == 0.f && y == 0.f) return 0.f;
-  const float ax = std::abs(x), ay = std::abs(y);
-  const float a = std::min(ax, ay) / std::max(ax, ay);
-  const float a2 = a * a;
-  float r = ((-0.0464964749f * a2 + 0.15931422f) * a2 - 0.327622764f) * a2 * a + a;
-  if (ay > ax) r = 1.57079637f - r;
-  if (x < 0.f) r = 3.14159274f - r;
-  if (y < 0.f) r = 6.28318548f - r;
-  const float degrees = r * 57.2957795f;
-  return degrees >= 360.f ? 0.f : degrees;
-}
-
 void assign_orientations(const IntegralImage& ii, std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
                          std::size_t end) {
   for (std::size_t k = begin; k < end; ++k) {
     cv::KeyPoint& kp = keypoints[k];
     const float s = scale_of_size(kp.size);
-    // Farthest pixel a wavelet can touch: the disc radius plus a whole wavelet (side 4s, rounded).
-    const float reach = static_cast<float>(kRadius) * s + 4.f * s + 3.f;
+    // Farthest pixel a wavelet can touch: the disc radius, half a wavelet (side <= 4s + 1) and the
+    // bilinear neighbour.
+    const float reach = static_cast<float>(kRadius) * s + 2.f * s + 3.f;
     const bool inside = kp.pt.x - reach >= 0.f && kp.pt.y - reach >= 0.f &&
                         kp.pt.x + reach <= static_cast<float>(ii.width - 1) &&
                         kp.pt.y + reach <= static_cast<float>(ii.height - 1);

@@ -17,7 +17,4 @@ namespace gridlight::surf_detail {
 void assign_orientations(const IntegralImage& ii, std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
                          std::size_t end);
 
-// atan2(y, x) in degrees in [0, 360), accurate to about 0.01 degree; 0 for (0, 0).
-float fast_atan2_degrees(float y, float x);
-
 }  // namespace gridlight::surf_detail
