@@ -88,7 +88,9 @@ TEST(Lifecycle, DestroyAndRecreateAThousandTimes) {
   const CameraIntrinsics camera = test::pinhole(options.size, 30, 30, 15.5, 11.5);
   cv::Mat first_content;
   long rss_at_100 = 0;
-  for (int i = 0; i < 1000; ++i) {
+  // ASan makes each cycle ~15x slower; 300 cycles there keep the sanitizer run bounded.
+  const int cycles = test::kUnderAddressSanitizer ? 300 : 1000;
+  for (int i = 0; i < cycles; ++i) {
     Renderer renderer(options);
     const bool with_content = i % 100 == 0;
     if (with_content) renderer.add_object(make_cube(0.8), Material::lambert());
@@ -103,8 +105,10 @@ TEST(Lifecycle, DestroyAndRecreateAThousandTimes) {
     if (i == 100) rss_at_100 = test::resident_bytes();
   }
   const double growth_mb = (test::resident_bytes() - rss_at_100) / 1048576.0;
-  std::printf("[ lifecycle ] RSS growth over cycles 100..1000: %.2f MB\n", growth_mb);
-  EXPECT_LT(growth_mb, 5.0);
+  std::printf("[ lifecycle ] RSS growth over cycles 100..%d: %.2f MB\n", cycles, growth_mb);
+  if (!test::kUnderAddressSanitizer) {
+    EXPECT_LT(growth_mb, 5.0);
+  }
 }
 
 }  // namespace

@@ -32,7 +32,9 @@ TEST(Memory, TenThousandFramesKeepResidentMemoryFlat) {
     FrameResult r = renderer.render({camera, test::look_at({0, -0.5, -2.0 - 0.0001 * i}, {0, 0, 0}), image});
     renderer.read_pixels(out.data(), PixelFormat::kRgba8, 0, &r.timings);
   };
-  const int kWarmup = 500, kFrames = 10000;
+  // Under ASan the frames still run (LeakSanitizer checks them at exit), fewer of them, and RSS
+  // says nothing: freed blocks wait in ASan's quarantine.
+  const int kWarmup = 500, kFrames = test::kUnderAddressSanitizer ? 2000 : 10000;
   for (int i = 0; i < kWarmup; ++i) frame(i);
   const long before = test::resident_bytes();
   for (int i = 0; i < kFrames; ++i) frame(kWarmup + i);
@@ -41,7 +43,9 @@ TEST(Memory, TenThousandFramesKeepResidentMemoryFlat) {
   const double growth_mb = (after - before) / (1024.0 * 1024.0);
   std::printf("[ memory ] RSS after %d warm-up frames %.1f MB, after %d more %.1f MB: growth %.2f MB\n", kWarmup,
               before / 1048576.0, kFrames, after / 1048576.0, growth_mb);
-  EXPECT_LT(growth_mb, 5.0);
+  if (!test::kUnderAddressSanitizer) {
+    EXPECT_LT(growth_mb, 5.0);
+  }
   // The last frame is still a real frame: the sphere is drawn in the middle.
   EXPECT_GT(out[(36 * 96 + 48) * 4 + 0] + out[(36 * 96 + 48) * 4 + 1], 0);
 }

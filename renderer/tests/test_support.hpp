@@ -10,6 +10,20 @@
 
 namespace gridlight::test {
 
+// AddressSanitizer replaces malloc: freed memory sits in its quarantine (RSS grows by design) and
+// every allocation is several times slower. Memory bounds and loop counts take that into account.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kUnderAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+
 CameraIntrinsics pinhole(cv::Size size, double fx, double fy, double cx, double cy,
                          std::vector<double> distortion = {});
 
