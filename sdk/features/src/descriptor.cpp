@@ -15,8 +15,8 @@ constexpr int kSamples = 20;       // samples per side of the 20s window, spaced
 constexpr int kPerRegion = 5;      // 5x5 samples per sub-region
 constexpr int kRegions = 4;        // 4x4 sub-regions
 // Gaussian weight, in units of s. The paper uses 3.3s; with the sub-pixel (bilinear) wavelet
-// sampling used here a flatter 4.5s weighting matches better: on the Oxford pairs +14% correct
-// matches at equal precision (docs/features.md has the comparison).
+// sampling used here a flatter 4.5s weighting gives more correct matches at equal or better
+// precision on the Oxford pairs (docs/features.md has the comparison).
 constexpr float kSigma = 4.5f;
 
 using WeightTable = std::array<float, kSamples * kSamples>;

@@ -24,8 +24,8 @@ void prepare_box_images(const IntegralImage& ii, const std::vector<cv::KeyPoint>
 
 // Writes the descriptors of keypoints [begin, end) into rows [begin, end) of `descriptors`
 // (CV_32F, 64 or 128 columns). A 20s square on the keypoint's angle (0 when upright) is split into
-// 4x4 sub-regions of 5x5 samples of Haar responses (side 2s), Gaussian weighted (sigma 3.3s) and
-// turned into the keypoint's frame. Samples whose wavelet leaves the image contribute nothing.
+// 4x4 sub-regions of 5x5 samples of Haar responses (side 2s) in the keypoint's frame, Gaussian
+// weighted (sigma 4.5s). Samples whose wavelet leaves the image contribute nothing.
 void describe_keypoints(const IntegralImage& ii, const std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
                         std::size_t end, bool extended, bool upright, const BoxImages& boxes, cv::Mat& descriptors);
 

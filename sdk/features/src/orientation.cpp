@@ -11,7 +11,7 @@ namespace {
 
 constexpr int kRadius = 6;           // disc radius, in units of s
 // Gaussian weight, in units of s. The paper's text says 2s; 2.5s (what the original implementation
-// is known to use) gives steadier angles: on the Oxford pairs +3% correct matches (docs/features.md).
+// is known to use) met the Oxford bar on 24 of 24 pairs against 22 for 2s (docs/features.md).
 constexpr float kSigma = 2.5f;
 constexpr int kBinDegrees = 5;       // the 60-degree window slides in 5-degree steps
 constexpr int kBins = 360 / kBinDegrees;

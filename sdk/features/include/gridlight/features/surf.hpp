@@ -16,10 +16,12 @@
 //   for in the inner layers (3x3x3 non-maximum suppression above hessian_threshold) and refined to
 //   sub-pixel position and sub-layer scale by fitting a 3D quadratic.
 // - Orientation: Haar responses (side 4s) at step s inside a radius-6s disc, Gaussian weighted
-//   (sigma 2s); the longest sum over a sliding 60-degree window gives the angle.
+//   (sigma 2.5s); the longest sum over a sliding 60-degree window gives the angle.
 // - Descriptor: a 20s square on that orientation, 4x4 sub-regions of 5x5 samples of Haar responses
-//   (side 2s), Gaussian weighted (sigma 3.3s), (sum dx, sum dy, sum |dx|, sum |dy|) per sub-region,
+//   (side 2s), Gaussian weighted (sigma 4.5s), (sum dx, sum dy, sum |dx|, sum |dy|) per sub-region,
 //   normalised to unit length; extended mode splits the sums by the sign of the other response.
+//   All wavelets are taken at sub-pixel positions. Where this departs from the paper (the two
+//   sigmas, sub-pixel sampling, the fit's offset limits) and why is in docs/features.md.
 //
 // Keypoints as OpenCV users know them from xfeatures2d::SURF: pt in pixels (pixel centres at
 // integer coordinates), size = filter side in pixels (scale s = 1.2 * size / 9), angle in degrees
