@@ -34,3 +34,14 @@ gridlight_add_test(tracking_test
 gridlight_add_test(tracking_sequence_test
   SOURCES tests/sequence_test.cpp
   LINKS gridlight_tracking gridlight_tracking_synthetic)
+
+# Real-data evaluation on procam/rig-a (pure rotation warps; board pairs), through the scanner.
+add_executable(gridlight_track_rig_a_eval tools/track_rig_a_eval.cpp)
+target_link_libraries(gridlight_track_rig_a_eval PRIVATE gridlight_tracking gridlight_calibration
+                      opencv_imgcodecs opencv_imgproc opencv_calib3d)
+target_compile_definitions(gridlight_track_rig_a_eval PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
+gridlight_set_warnings(gridlight_track_rig_a_eval)
+
+gridlight_add_benchmark(tracking_benchmark
+  SOURCES bench/tracking_benchmark.cpp
+  LINKS gridlight_tracking gridlight_tracking_synthetic opencv_imgproc opencv_calib3d opencv_features2d)

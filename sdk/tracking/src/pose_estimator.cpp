@@ -24,6 +24,9 @@ void PoseEstimatorOptions::check() const {
   if (!(min_spread_fraction >= 0 && min_spread_fraction < 1)) {
     throw InvalidArgument("pose: min_spread_fraction must be in [0, 1)");
   }
+  if (!(guided_radius_px > 0)) throw InvalidArgument("pose: guided_radius_px must be > 0");
+  if (!(guided_ratio > 0 && guided_ratio <= 1)) throw InvalidArgument("pose: guided_ratio must be in (0, 1]");
+  if (!(guided_distance_factor > 0)) throw InvalidArgument("pose: guided_distance_factor must be > 0");
 }
 
 namespace {
@@ -104,6 +107,74 @@ TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& 
   return TrackingReason::kNone;
 }
 
+namespace {
+
+bool nearly_planar(const std::vector<cv::Point3f>& points, const std::vector<int>& subset, double fraction) {
+  if (subset.size() < 4) return false;
+  cv::Mat data(static_cast<int>(subset.size()), 3, CV_64F);
+  for (int k = 0; k < data.rows; ++k) {
+    const cv::Point3f& p = points[subset[k]];
+    data.at<double>(k, 0) = p.x, data.at<double>(k, 1) = p.y, data.at<double>(k, 2) = p.z;
+  }
+  cv::Mat covar, mean, eigenvalues;
+  cv::calcCovarMatrix(data, covar, mean, cv::COVAR_NORMAL | cv::COVAR_ROWS);
+  cv::eigen(covar, eigenvalues);
+  const double largest = eigenvalues.at<double>(0), smallest = eigenvalues.at<double>(2);
+  return smallest <= fraction * fraction * largest;
+}
+
+}  // namespace
+
+TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                                   const CameraIntrinsics& camera, const PoseEstimatorOptions& o, RefinedPose& pose) {
+  if (!nearly_planar(points, pose.inliers, o.planar_thickness_fraction)) return TrackingReason::kNone;
+  std::vector<cv::Point3f> in_points;
+  std::vector<cv::Point2f> in_pixels;
+  for (int i : pose.inliers) {
+    in_points.push_back(points[i]);
+    in_pixels.push_back(pixels[i]);
+  }
+  std::vector<cv::Mat> rvecs, tvecs;
+  try {
+    cv::solvePnPGeneric(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvecs, tvecs, false,
+                        cv::SOLVEPNP_IPPE);
+  } catch (const cv::Exception&) {
+    return TrackingReason::kNone;  // IPPE refuses degenerate input; the other checks still apply
+  }
+  // Both IPPE solutions and the current pose, each refined on the same inliers; RMS over them all.
+  std::vector<std::pair<double, RigidTransform>> candidates;
+  auto rms_of = [&](const RigidTransform& t) {
+    std::vector<cv::Point2f> proj;
+    cv::projectPoints(in_points, t.rodrigues(), t.t, K_of(camera), camera.distortion_mat(), proj);
+    double sum = 0;
+    for (std::size_t i = 0; i < proj.size(); ++i) sum += std::pow(cv::norm(proj[i] - in_pixels[i]), 2);
+    return std::sqrt(sum / proj.size());
+  };
+  candidates.emplace_back(rms_of(pose.cam_from_world), pose.cam_from_world);
+  for (std::size_t k = 0; k < rvecs.size(); ++k) {
+    cv::Mat r = rvecs[k].clone(), t = tvecs[k].clone();
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), r, t);
+    const RigidTransform c = RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t));
+    candidates.emplace_back(rms_of(c), c);
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const RigidTransform& best = candidates.front().second;
+  // The nearest distinct solution (more than a degree away) is the twin.
+  for (std::size_t k = 1; k < candidates.size(); ++k) {
+    if (rotation_angle_between(candidates[k].second.R, best.R) < 1.0 * CV_PI / 180.0) continue;
+    if (candidates[k].first < o.planar_ambiguity_ratio * std::max(candidates.front().first, 0.05)) {
+      return TrackingReason::kAmbiguousPose;
+    }
+    break;
+  }
+  if (rotation_angle_between(best.R, pose.cam_from_world.R) > 1e-9 || cv::norm(best.t - pose.cam_from_world.t) > 1e-9) {
+    pose = refine_pose(points, pixels, camera, best, o.ransac_threshold_px);
+  }
+  return TrackingReason::kNone;
+}
+
 PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptions options)
     : map_(&map), norm_(norm), options_(options) {
   options_.check();
@@ -169,6 +240,67 @@ std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::Key
   return unique;
 }
 
+std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<cv::KeyPoint>& keypoints,
+                                                             const cv::Mat& descriptors,
+                                                             const RigidTransform& cam_from_world,
+                                                             float max_distance) const {
+  const SurfaceMap& map = *map_;
+  std::vector<cv::Point2f> projected;
+  cv::projectPoints(map.points, cam_from_world.rodrigues(), cam_from_world.t, K_of(map.camera),
+                    map.camera.distortion_mat(), projected);
+  // Frame keypoints bucketed on a grid of radius-sized cells: each map point looks at 3x3 cells.
+  const double r = options_.guided_radius_px, r2 = r * r;
+  const cv::Size image = map.camera.image_size;
+  const int gw = static_cast<int>(image.width / r) + 1, gh = static_cast<int>(image.height / r) + 1;
+  std::vector<std::vector<int>> cells(static_cast<std::size_t>(gw) * gh);
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    const int cx = static_cast<int>(keypoints[i].pt.x / r), cy = static_cast<int>(keypoints[i].pt.y / r);
+    if (cx >= 0 && cy >= 0 && cx < gw && cy < gh) cells[cy * gw + cx].push_back(static_cast<int>(i));
+  }
+  std::vector<Match> out;
+  for (std::size_t j = 0; j < projected.size(); ++j) {
+    const cv::Vec3d pc = cam_from_world.apply(cv::Vec3d(map.points[j].x, map.points[j].y, map.points[j].z));
+    const cv::Point2f& p = projected[j];
+    if (!(pc[2] > 0) || p.x < 0 || p.y < 0 || p.x >= image.width || p.y >= image.height) continue;
+    const int cx = static_cast<int>(p.x / r), cy = static_cast<int>(p.y / r);
+    float best = 1e30f, second = 1e30f;
+    int best_i = -1;
+    for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) {
+        for (int i : cells[y * gw + x]) {
+          const cv::KeyPoint& kp = keypoints[i];
+          const double dx = kp.pt.x - p.x, dy = kp.pt.y - p.y;
+          if (dx * dx + dy * dy > r2) continue;
+          if (options_.laplacian_sign_culling && sign_bucket(kp) != sign_bucket(map.keypoints[j])) continue;
+          const float d = static_cast<float>(cv::norm(descriptors.row(i), map.descriptors.row(static_cast<int>(j)), norm_));
+          if (d < best) {
+            second = best;
+            best = d;
+            best_i = i;
+          } else if (d < second) {
+            second = d;
+          }
+        }
+      }
+    }
+    if (best_i < 0 || best > max_distance || !(best < options_.guided_ratio * second || second == 1e30f)) continue;
+    out.push_back({best_i, static_cast<int>(j), best});
+  }
+  // A frame keypoint serves one map point: keep the closest.
+  std::unordered_map<int, std::size_t> by_frame;
+  std::vector<Match> unique;
+  for (const Match& m : out) {
+    auto it = by_frame.find(m.frame);
+    if (it == by_frame.end()) {
+      by_frame[m.frame] = unique.size();
+      unique.push_back(m);
+    } else if (m.distance < unique[it->second].distance) {
+      unique[it->second] = m;
+    }
+  }
+  return unique;
+}
+
 PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const {
   PoseEstimate est;
   est.keypoints = static_cast<int>(keypoints.size());
@@ -207,17 +339,59 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     return est;
   }
   const RigidTransform initial = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
-  const RefinedPose refined = refine_pose(points, pixels, map_->camera, initial, options_.ransac_threshold_px);
+  RefinedPose refined = refine_pose(points, pixels, map_->camera, initial, options_.ransac_threshold_px);
   timer.lap(est.timings, "pnp");
+  std::vector<Match> final_matches = matches;
+  // Guided matching may add support, never create it: on repetitive texture (a checkerboard) a
+  // wrong pose from a handful of ratio-test inliers collects plenty of aliased guided matches.
+  if (static_cast<int>(refined.inliers.size()) < options_.min_inliers) {
+    est.inliers = static_cast<int>(refined.inliers.size());
+    est.rms_px = refined.rms_px;
+    est.reason = TrackingReason::kTooFewInliers;
+    return est;
+  }
+  if (options_.guided_matching) {
+    std::vector<float> d;
+    for (int i : refined.inliers) d.push_back(matches[i].distance);
+    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+    const float max_distance = static_cast<float>(options_.guided_distance_factor) * d[d.size() / 2];
+    std::vector<Match> guided = guided_match(keypoints, descriptors, refined.cam_from_world, max_distance);
+    if (guided.size() >= 4) {
+      std::vector<cv::Point3f> g_points;
+      std::vector<cv::Point2f> g_pixels;
+      for (const Match& m : guided) {
+        g_points.push_back(map_->points[m.map]);
+        g_pixels.push_back(keypoints[m.frame].pt);
+      }
+      RefinedPose g = refine_pose(g_points, g_pixels, map_->camera, refined.cam_from_world, options_.ransac_threshold_px);
+      // Keep the guided result only when it has more support than the ratio-test inliers.
+      if (g.inliers.size() > refined.inliers.size()) {
+        refined = std::move(g);
+        points = std::move(g_points);
+        pixels = std::move(g_pixels);
+        final_matches = std::move(guided);
+        est.matches = std::max(est.matches, static_cast<int>(final_matches.size()));
+      }
+    }
+    timer.lap(est.timings, "guided");
+  }
+  est.inliers = static_cast<int>(refined.inliers.size());
+  est.reason = TrackingReason::kNone;
+  if (options_.planar_thickness_fraction > 0) {
+    est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined);
+    timer.lap(est.timings, "planar");
+  }
+  if (est.reason == TrackingReason::kNone) {
+    est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera.image_size, options_);
+  }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.rms_px = refined.rms_px;
-  est.reason = verdict(refined, points, pixels, est.matches, map_->camera.image_size, options_);
   if (est.reason != TrackingReason::kNone) return est;
   est.cam_from_world = refined.cam_from_world;
   for (int i : refined.inliers) {
     est.inlier_pixels.push_back(pixels[i]);
     est.inlier_points.push_back(points[i]);
-    est.inlier_map_indices.push_back(matches[i].map);
+    est.inlier_map_indices.push_back(final_matches[i].map);
   }
   return est;
 }

@@ -16,7 +16,7 @@ SurfOptions SessionOptions::default_map_features() {
 SurfOptions SessionOptions::default_frame_features() {
   SurfOptions o;
   o.hessian_threshold = 300;
-  o.max_keypoints = 600;  // the per-frame cap bounds detection and matching time
+  o.max_keypoints = 500;  // the per-frame cap bounds detection and matching time
   return o;
 }
 

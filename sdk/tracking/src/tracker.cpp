@@ -17,6 +17,7 @@ void KltOptions::check() const {
   if (window_px < 5 || window_px % 2 == 0) throw InvalidArgument("klt: window_px must be odd and >= 5");
   if (pyramid_levels < 0 || pyramid_levels > 6) throw InvalidArgument("klt: pyramid_levels must be in [0, 6]");
   if (!(max_forward_backward_px > 0)) throw InvalidArgument("klt: max_forward_backward_px must be > 0");
+  if (max_points < 8) throw InvalidArgument("klt: max_points must be >= 8");
 }
 
 void TrackerOptions::check() const {
@@ -135,7 +136,7 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   if (est.cam_from_world) {
     r.cam_from_world = est.cam_from_world;
     r.source = PoseSource::kDetection;
-    detection_inliers_ = est.inliers;
+    detection_inliers_ = est.inliers;  // compared with the followed share of them (max_points)
     frames_since_detection_ = 0;
     if (options_.klt.enabled && !options_.independent) finish(r, grey, est.inlier_pixels, est.inlier_points);
   }
@@ -168,7 +169,8 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   }
   timer.lap(r.timings, "klt");
   r.matches = static_cast<int>(pixels.size());
-  const double needed = options_.klt.min_inlier_fraction * detection_inliers_;
+  const double needed =
+      options_.klt.min_inlier_fraction * std::min(detection_inliers_, options_.klt.max_points);
   if (r.matches < options_.pose.min_inliers || r.matches < needed) return std::nullopt;
   const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, options_.pose.ransac_threshold_px);
   timer.lap(r.timings, "pnp");
@@ -198,8 +200,14 @@ void Tracker::finish(FrameResult& result, const cv::Mat& grey, const std::vector
                      const std::vector<cv::Point3f>& points) {
   StageTimer timer;
   previous_pose_ = result.cam_from_world;
-  previous_pixels_ = pixels;
-  previous_points_ = points;
+  previous_pixels_.clear();
+  previous_points_.clear();
+  const std::size_t n = pixels.size(), keep = std::min<std::size_t>(n, options_.klt.max_points);
+  for (std::size_t k = 0; k < keep; ++k) {
+    const std::size_t i = k * n / keep;  // inliers come in no spatial order: an even stride is a fair sample
+    previous_pixels_.push_back(pixels[i]);
+    previous_points_.push_back(points[i]);
+  }
   const cv::Size window(options_.klt.window_px, options_.klt.window_px);
   cv::buildOpticalFlowPyramid(grey, previous_pyramid_, window, options_.klt.pyramid_levels);
   timer.lap(result.timings, "klt");

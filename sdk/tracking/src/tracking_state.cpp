@@ -23,6 +23,7 @@ const char* to_string(TrackingReason reason) {
     case TrackingReason::kLowInlierRatio: return "low inlier ratio";
     case TrackingReason::kHighReprojectionError: return "high reprojection error";
     case TrackingReason::kImplausiblePose: return "implausible pose";
+    case TrackingReason::kAmbiguousPose: return "ambiguous pose";
     case TrackingReason::kFewInliers: return "few inliers";
   }
   return "?";

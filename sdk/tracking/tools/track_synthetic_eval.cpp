@@ -2,6 +2,7 @@
 // 5,000 noise frames, with and without KLT. Prints one table line per sequence and the verdict.
 //
 //   gridlight_track_synthetic_eval [--frames 300] [--noise 5000] [--klt 0|1|both] [--only orbit,shake]
+//                                  [--supersampling 2]
 //                                  [--dump DIR] [--csv FILE]
 #include <opencv2/imgcodecs.hpp>
 
@@ -21,7 +22,7 @@ using namespace gridlight;
 using namespace gridlight::tracking_testing;
 
 int main(int argc, char** argv) {
-  int frames = 300, noise = 5000;
+  int frames = 300, noise = 5000, supersampling = 2;
   std::string klt = "both", dump, csv, only;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -31,12 +32,13 @@ int main(int argc, char** argv) {
     else if (a == "--dump") dump = v;
     else if (a == "--csv") csv = v;
     else if (a == "--only") only = v;
+    else if (a == "--supersampling") supersampling = std::atoi(v.c_str());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
     }
   }
-  const SyntheticWorld world(GRIDLIGHT_DATA_DIR);
+  const SyntheticWorld world(GRIDLIGHT_DATA_DIR, supersampling);
   const sim::RenderedFrame ref = world.reference();
   if (!dump.empty()) cv::imwrite(dump + "/reference.png", ref.image);
   std::ofstream out;

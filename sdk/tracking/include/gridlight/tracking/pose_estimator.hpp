@@ -8,6 +8,15 @@
 //  2. ransac    cv::solvePnPRansac with a minimal solver (P3P/AP3P/EPnP) and a pixel threshold.
 //  3. refine    cv::solvePnPRefineLM on the inliers, then the inliers are recounted with the refined
 //               pose (threshold again) and refined once more; RMS is over the final inliers.
+//  3b. guided   (optional, on by default) with the refined pose, every map point is projected and
+//               matched to the frame keypoints within guided_radius_px of it (same sign, a looser
+//               ratio among those candidates, a distance cap relative to the first inliers), then
+//               the pose is refined on these matches. Repetitive texture (a checkerboard) fails
+//               the global ratio test, but not the local one; a wrong pose gains no support here.
+//  3c. planar   when the inliers' 3D points are nearly coplanar, a pose from a narrow view has a
+//               twin (the plane tilted the other way, cv::solvePnPGeneric IPPE gives both) that
+//               fits almost as well; both are refined and the better is kept only when its RMS is
+//               clearly lower (planar_ambiguity_ratio), else there is no pose (kAmbiguousPose).
 //  4. verdict   a pose is only returned when every check holds: enough matches, enough inliers,
 //               enough of the matches are inliers, the RMS is low, all inliers lie in front of the
 //               camera and they are not bunched in a small patch of the image. Otherwise the result
@@ -39,13 +48,24 @@ struct PoseEstimatorOptions {
   double ransac_threshold_px = 3.0;
   double ransac_confidence = 0.999;
   int min_matches = 12;               // fewer -> kTooFewMatches
-  int min_inliers = 12;               // fewer -> kTooFewInliers
+  int min_inliers = 15;               // fewer ratio-test inliers (before guided matching) -> kTooFewInliers
   int good_inliers = 30;              // at least this many -> TRACKING, else LIMITED
   double min_inlier_ratio = 0.15;     // inliers / matches below this -> kLowInlierRatio
   double max_rms_px = 1.5;            // inlier RMS above this -> kHighReprojectionError
   // The inliers' bounding box must be at least this fraction of the image's shorter side in both
   // directions: a pose from a small patch is badly conditioned and is the usual false positive.
   double min_spread_fraction = 0.08;
+  // Inliers whose 3D spread across their best-fit plane is below this fraction of their spread
+  // along it are treated as planar; 0 turns the twin-pose test off.
+  double planar_thickness_fraction = 0.15;
+  // The twin must have at least this times the RMS of the chosen pose.
+  double planar_ambiguity_ratio = 1.6;
+  bool guided_matching = true;
+  double guided_radius_px = 5.0;
+  double guided_ratio = 0.85;
+  // A guided match must be closer than this times the median descriptor distance of the
+  // ratio-test inliers (detector-agnostic: no absolute L2 or Hamming threshold).
+  double guided_distance_factor = 1.6;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -82,6 +102,8 @@ class PoseEstimator {
     float distance = 0;
   };
   std::vector<Match> match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const;
+  std::vector<Match> guided_match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                  const RigidTransform& cam_from_world, float max_distance) const;
 
   const SurfaceMap* map_;
   int norm_;
@@ -106,6 +128,12 @@ struct RefinedPose {
 };
 RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                         const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px);
+
+// Step 3c on a refined pose: may replace `pose` by its better planar twin; kAmbiguousPose when
+// the two fit about equally, kNone otherwise (also for non-planar support).
+TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                                   const CameraIntrinsics& camera, const PoseEstimatorOptions& options,
+                                   RefinedPose& pose);
 
 // The checks of step 4 on a refined pose (inliers only); kNone when the pose holds.
 TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& points,

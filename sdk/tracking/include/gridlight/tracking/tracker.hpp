@@ -36,8 +36,10 @@ struct KltOptions {
   bool enabled = false;
   int detection_interval = 8;     // a full detection at least every this many frames
   double min_inlier_fraction = 0.6;  // of the last detection's inliers, else detect again
-  int window_px = 21;
-  int pyramid_levels = 3;
+  int window_px = 15;
+  int pyramid_levels = 2;
+  // At most this many inliers are followed (evenly subsampled): the pose needs tens, not hundreds.
+  int max_points = 120;
   double max_forward_backward_px = 0.7;
   // Throws InvalidArgument naming the field.
   void check() const;

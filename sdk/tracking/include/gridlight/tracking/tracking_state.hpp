@@ -20,6 +20,7 @@ enum class TrackingReason {
   kLowInlierRatio,          // a pose, but supported by too small a share of the matches
   kHighReprojectionError,   // the refined pose leaves an inlier RMS above the limit
   kImplausiblePose,         // points behind the camera, inliers bunched in a corner, ...
+  kAmbiguousPose,           // near-planar support fits two poses about equally (the planar flip)
   kFewInliers,              // LIMITED: pose reported, inliers between the minimum and the good count
 };
 

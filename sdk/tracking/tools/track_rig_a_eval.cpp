@@ -1,0 +1,304 @@
+// Real-data tracking evaluation on shared/data/procam/rig-a, through the product path: each view
+// is scanned by the structured-light Scanner (colorGridNN.png) and its map anchored on that scan,
+// with the white-light frame lightGridNN.png as the reference.
+//
+//  rotation  For views 01-10, the white-light frame warped by a pure camera rotation R (K R K^-1
+//            with the camera's distortion: cv::undistortPoints, cv::projectPoints, cv::remap);
+//            ground truth [R | 0]. Rotations: yaw and pitch uniform in +-12 deg, roll uniform.
+//  pairs     Scan view a (1-8), track lightGrid of every other view b on its own (independent);
+//            ground truth cam_b_from_cam_a = T_b * inverse(T_a) from camRvecs/camTvecs.
+//
+//   gridlight_track_rig_a_eval [--mode rotation|pairs|both] [--per-view 120] [--seed 1] [--views 1,2,..]
+//                              [--csv FILE]
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "gridlight/calibration/rig_file.hpp"
+#include "gridlight/core/error.hpp"
+#include "gridlight/tracking/session.hpp"
+
+using namespace gridlight;
+
+namespace {
+
+double g_map_hessian = -1, g_frame_hessian = -1;
+int g_frame_cap = -1;
+
+SessionOptions eval_options() {
+  SessionOptions o;
+  o.tracker.independent = true;
+  if (g_map_hessian > 0) o.map_features.hessian_threshold = g_map_hessian;
+  if (g_frame_hessian > 0) o.frame_features.hessian_threshold = g_frame_hessian;
+  if (g_frame_cap > 0) o.frame_features.max_keypoints = g_frame_cap;
+  return o;
+}
+
+constexpr double kDeg = CV_PI / 180.0;
+const std::string kDir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+
+std::string view_file(const char* stem, int view) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%s%02d.png", stem, view);
+  return kDir + buf;
+}
+
+cv::Mat read(const std::string& path) {
+  cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
+  if (m.empty()) throw FileError(path, "", "cannot be read");
+  return m;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// The frame a camera turned by R (new_from_old) about its centre would see. `in_view` gets the
+// fraction of the new frame's pixels that come from inside the original frame.
+cv::Mat rotate_view(const cv::Mat& image, const CameraIntrinsics& cam, const cv::Matx33d& R, double* in_view) {
+  const int w = image.cols, h = image.rows;
+  std::vector<cv::Point2f> pixels;
+  pixels.reserve(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) pixels.emplace_back(static_cast<float>(x), static_cast<float>(y));
+  std::vector<cv::Point2f> normalized;
+  const cv::Mat K(cam.K());
+  // Iterative undistortion; the default 5 iterations are too loose near the corners.
+  cv::undistortPoints(pixels, normalized, K, cam.distortion_mat(), cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
+  std::vector<cv::Point3f> rays(normalized.size());
+  const cv::Matx33d Rt = R.t();
+  std::vector<uchar> front(normalized.size());
+  for (std::size_t i = 0; i < normalized.size(); ++i) {
+    const cv::Vec3d r = Rt * cv::Vec3d(normalized[i].x, normalized[i].y, 1.0);
+    front[i] = r[2] > 0.1;
+    rays[i] = front[i] ? cv::Point3f(r[0] / r[2], r[1] / r[2], 1.0f) : cv::Point3f(0, 0, 1);
+  }
+  std::vector<cv::Point2f> source;
+  cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, cam.distortion_mat(), source);
+  cv::Mat map(h, w, CV_32FC2);
+  int inside = 0;
+  for (int i = 0; i < w * h; ++i) {
+    cv::Point2f s = front[i] ? source[i] : cv::Point2f(-1e4f, -1e4f);
+    if (s.x >= 0 && s.y >= 0 && s.x <= w - 1 && s.y <= h - 1) ++inside;
+    else s = cv::Point2f(-1e4f, -1e4f);
+    map.at<cv::Vec2f>(i / w, i % w) = cv::Vec2f(s.x, s.y);
+  }
+  *in_view = static_cast<double>(inside) / (w * h);
+  cv::Mat out;
+  cv::remap(image, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  return out;
+}
+
+struct Error {
+  double rotation_deg = 0, translation_percent = 0;
+};
+
+Error pose_error(const RigidTransform& est, const RigidTransform& truth, double distance) {
+  Error e;
+  e.rotation_deg = rotation_angle_between(est.R, truth.R) / kDeg;
+  e.translation_percent = 100.0 * cv::norm(est.inverse().t - truth.inverse().t) / distance;
+  return e;
+}
+
+double scene_distance(const SurfaceMap& map) {
+  std::vector<double> z;
+  for (const auto& p : map.points) z.push_back(p.z);
+  return median(z);
+}
+
+std::string reasons_summary(const std::map<std::string, int>& reasons) {
+  std::string s;
+  for (const auto& [r, n] : reasons) s += (s.empty() ? "" : ", ") + (r.empty() ? std::string("posed") : r) + " " + std::to_string(n);
+  return s;
+}
+
+bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
+                  const std::vector<int>& views, std::ofstream& csv) {
+  std::printf("== pure rotation: %d warped frames per view (yaw, pitch in +-12 deg, any roll)\n", per_view);
+  std::printf("view  map  frames half-in-view posed(of half)  rot-med  rot-max  trans-med%%  gross  reasons\n");
+  bool pass = true;
+  std::vector<double> all_rot, all_trans;
+  for (int view : views) {
+    Session session(rig, pattern, eval_options());
+    const cv::Mat white = read(view_file("lightGrid", view));
+    ScanResult scan;
+    try {
+      scan = session.scan(read(view_file("colorGrid", view)), white);
+    } catch (const InvalidArgument& e) {
+      std::printf("%02d   no map: %s\n", view, e.what());
+      if (view <= 9) pass = false;
+      continue;
+    }
+    const double distance = scene_distance(session.map());
+    cv::RNG rng(seed * 1000 + view);
+    int half = 0, posed_half = 0, gross = 0, posed = 0;
+    std::vector<double> rot, trans;
+    std::map<std::string, int> reasons;
+    for (int k = 0; k < per_view; ++k) {
+      const double yaw = rng.uniform(-12.0, 12.0) * kDeg, pitch = rng.uniform(-12.0, 12.0) * kDeg;
+      const double roll = rng.uniform(-180.0, 180.0) * kDeg;
+      const cv::Matx33d R = rotation_from_rodrigues({0, 0, roll}) * rotation_from_rodrigues({pitch, 0, 0}) *
+                            rotation_from_rodrigues({0, yaw, 0});
+      double in_view = 0;
+      const cv::Mat frame = rotate_view(white, rig.camera, R, &in_view);
+      const FrameResult r = session.track(frame);
+      const RigidTransform truth{R, {0, 0, 0}};
+      ++reasons[to_string(r.has_pose() ? TrackingReason::kNone : r.reason)];
+      Error e;
+      if (r.has_pose()) {
+        ++posed;
+        e = pose_error(*r.cam_from_world, truth, distance);
+        if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
+      }
+      if (in_view >= 0.5) {
+        ++half;
+        if (r.has_pose()) {
+          ++posed_half;
+          rot.push_back(e.rotation_deg);
+          trans.push_back(e.translation_percent);
+        }
+      }
+      if (csv) {
+        csv << "rotation," << view << ",," << k << ',' << yaw / kDeg << ',' << pitch / kDeg << ',' << roll / kDeg << ','
+            << in_view << ',' << to_string(r.state) << ",\"" << to_string(r.reason) << "\"," << r.inliers << ','
+            << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
+            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << '\n';
+      }
+    }
+    const double max_rot = rot.empty() ? NAN : *std::max_element(rot.begin(), rot.end());
+    std::printf("%02d  %4zu  %5d  %5d        %5d (%5.1f%%)  %7.3f  %7.3f  %8.3f   %4d   %s\n", view, session.map().size(),
+                per_view, half, posed_half, half ? 100.0 * posed_half / half : 0.0, median(rot), max_rot, median(trans),
+                gross, reasons_summary(reasons).c_str());
+    if (view <= 9) {
+      all_rot.insert(all_rot.end(), rot.begin(), rot.end());
+      all_trans.insert(all_trans.end(), trans.begin(), trans.end());
+      const bool ok = gross == 0 && half > 0 && posed_half >= 0.95 * half && median(rot) <= 0.2 && median(trans) <= 0.5;
+      if (!ok) std::printf("    ^ view %02d misses a bar\n", view);
+      pass = pass && ok;
+    } else {
+      const bool ok = gross == 0;
+      if (!ok) std::printf("    ^ view 10 reported a wrong pose\n");
+      pass = pass && ok;
+    }
+  }
+  std::printf("views 01-09 pooled: rotation median %.3f deg, translation median %.3f%%\n", median(all_rot),
+              median(all_trans));
+  return pass;
+}
+
+bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std::ofstream& csv) {
+  cv::FileStorage fs(kDir + "calibration.yml", cv::FileStorage::READ);
+  std::vector<RigidTransform> board_to_cam;
+  cv::FileNode rv = fs["camRvecs"], tv = fs["camTvecs"];
+  for (std::size_t i = 0; i < rv.size(); ++i) {
+    cv::Mat r, t;
+    rv[static_cast<int>(i)] >> r;
+    tv[static_cast<int>(i)] >> t;
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    board_to_cam.push_back(RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3))));
+  }
+  if (board_to_cam.size() < 8) throw FileError(kDir + "calibration.yml", "camRvecs", "fewer than 8 views");
+  std::printf("== board pairs: scan view a, track lightGrid of view b (independent); truth T_b * inverse(T_a)\n");
+  std::printf(" a  b   truth-rot  state     inliers  rms    rot-err  trans-err%%  reason\n");
+  std::vector<double> rot, trans;
+  int posed = 0, gross = 0, pairs = 0;
+  for (int a = 1; a <= 8; ++a) {
+    Session session(rig, pattern, eval_options());
+    try {
+      session.scan(read(view_file("colorGrid", a)), read(view_file("lightGrid", a)));
+    } catch (const InvalidArgument& e) {
+      std::printf("%2d  -  no map: %s\n", a, e.what());
+      pairs += 7;
+      continue;
+    }
+    const double distance = scene_distance(session.map());
+    for (int b = 1; b <= 8; ++b) {
+      if (b == a) continue;
+      ++pairs;
+      const RigidTransform truth = board_to_cam[b - 1] * board_to_cam[a - 1].inverse();
+      const FrameResult r = session.track(read(view_file("lightGrid", b)));
+      Error e;
+      if (r.has_pose()) {
+        ++posed;
+        e = pose_error(*r.cam_from_world, truth, distance);
+        rot.push_back(e.rotation_deg);
+        trans.push_back(e.translation_percent);
+        if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
+      }
+      std::printf("%2d %2d  %7.1f    %-9s %5d  %5.2f  %s  %s  %s\n", a, b, rotation_angle(truth.R) / kDeg,
+                  to_string(r.state), r.inliers, r.rms_px,
+                  r.has_pose() ? cv::format("%7.3f", e.rotation_deg).c_str() : "      -",
+                  r.has_pose() ? cv::format("%9.3f", e.translation_percent).c_str() : "        -",
+                  to_string(r.reason));
+      if (csv) {
+        csv << "pair," << a << ',' << b << ",,,,,," << to_string(r.state) << ",\"" << to_string(r.reason) << "\","
+            << r.inliers << ',' << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
+            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << '\n';
+      }
+    }
+  }
+  std::printf("posed %d of %d pairs (%.1f%%); gross (>5 deg or >5%%) %d; median over posed: %.3f deg, %.3f%%\n", posed,
+              pairs, 100.0 * posed / pairs, gross, median(rot), median(trans));
+  return gross == 0 && (rot.empty() || (median(rot) <= 1.0 && median(trans) <= 1.0));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string mode = "both", csv_path;
+  int per_view = 120;
+  unsigned seed = 1;
+  std::vector<int> views = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--mode") mode = v;
+    else if (a == "--per-view") per_view = std::atoi(v.c_str());
+    else if (a == "--seed") seed = static_cast<unsigned>(std::atoi(v.c_str()));
+    else if (a == "--csv") csv_path = v;
+    else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
+    else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());
+    else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());
+    else if (a == "--views") {
+      views.clear();
+      for (std::size_t at = 0; at < v.size();) {
+        const std::size_t comma = std::min(v.find(',', at), v.size());
+        views.push_back(std::atoi(v.substr(at, comma - at).c_str()));
+        at = comma + 1;
+      }
+    }
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
+  }
+  try {
+    const RigCalibration rig = load_rig(kDir + "calibration.yml").rig;
+    const PatternDescriptor pattern = make_pattern(rig.projector.image_size, {1920, 1440});
+    std::ofstream csv;
+    if (!csv_path.empty()) {
+      csv.open(csv_path);
+      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct\n";
+    }
+    bool pass = true;
+    if (mode == "rotation" || mode == "both") pass = run_rotation(rig, pattern, per_view, seed, views, csv) && pass;
+    if (mode == "pairs" || mode == "both") pass = run_pairs(rig, pattern, csv) && pass;
+    std::printf("%s\n", pass ? "ALL BARS MET" : "SOME BARS NOT MET");
+    return pass ? 0 : 1;
+  } catch (const gridlight::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
