@@ -6,6 +6,8 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <sys/resource.h>
+
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -27,6 +29,15 @@ CameraFrame make_frame() {
   frame.image = cv::imread(GRIDLIGHT_DATA_DIR "/images/opencv_samples/left01.jpg", cv::IMREAD_COLOR);
   if (frame.image.empty()) frame.image = cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 120, 150));
   return frame;
+}
+
+// CPU time of the whole process, llvmpipe's rasteriser threads included (Google Benchmark's CPU
+// column is the calling thread only). Unlike wall time it does not depend on what else the
+// machine runs.
+double process_cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e3;
 }
 
 // args: backend (0 egl, 1 osmesa), msaa samples, model (0: 20k-triangle sphere, 1: bunny 69k)
@@ -61,12 +72,13 @@ void BM_Frame(benchmark::State& state) {
     renderer.render(frame);
     renderer.read_pixels(buffer.data(), PixelFormat::kBgr8);
   }
+  const double cpu_start = process_cpu_ms();
   for (auto _ : state) {
     renderer.render(frame);
     renderer.read_pixels(buffer.data(), PixelFormat::kBgr8);
     benchmark::DoNotOptimize(buffer.data());
   }
-  state.SetItemsProcessed(state.iterations());
+  state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu_start) / static_cast<double>(state.iterations());
   state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["triangles"] = static_cast<double>(mesh.triangles.size());
   state.SetLabel(label + ", msaa " + std::to_string(renderer.msaa_samples()));

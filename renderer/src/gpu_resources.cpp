@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
+
 #include "gridlight/core/error.hpp"
 
 namespace gridlight::detail {
@@ -87,18 +89,26 @@ void GpuMesh::destroy(const GlFunctions& gl) {
   index_count = 0;
 }
 
-void GpuImage::upload(const GlFunctions& gl, const cv::Mat& image, bool mipmaps) {
-  GLenum format = GL_BGR;
-  if (image.type() == CV_8UC1) format = GL_RED;
-  else if (image.type() == CV_8UC4) format = GL_BGRA;
-  else if (image.type() != CV_8UC3) throw InvalidArgument("image type must be CV_8UC1, CV_8UC3 or CV_8UC4");
+void GpuImage::upload(const GlFunctions& gl, const cv::Mat& input, bool mipmaps) {
+  if (input.type() != CV_8UC1 && input.type() != CV_8UC3 && input.type() != CV_8UC4) {
+    throw InvalidArgument("image type must be CV_8UC1, CV_8UC3 or CV_8UC4");
+  }
+  // Packed 3-byte BGR makes Mesa convert pixel by pixel; OpenCV's SIMD conversion to BGRA and a
+  // BGRA upload (llvmpipe's own layout) is several times cheaper per camera frame.
+  const cv::Mat* source = &input;
+  if (input.type() == CV_8UC3) {
+    cv::cvtColor(input, bgra, cv::COLOR_BGR2BGRA);
+    source = &bgra;
+  }
+  const cv::Mat& image = *source;
+  const GLenum format = image.type() == CV_8UC1 ? GL_RED : GL_BGRA;
   set_unpack(gl, image);
   if (texture == 0) gl.GenTextures(1, &texture);
   gl.BindTexture(GL_TEXTURE_2D, texture);
   if (image.size() == size && image.type() == type) {
     gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, image.cols, image.rows, format, GL_UNSIGNED_BYTE, image.data);
   } else {
-    const GLint internal = image.type() == CV_8UC4 ? GL_RGBA8 : (image.type() == CV_8UC1 ? GL_R8 : GL_RGB8);
+    const GLint internal = image.type() == CV_8UC1 ? GL_R8 : GL_RGBA8;
     gl.TexImage2D(GL_TEXTURE_2D, 0, internal, image.cols, image.rows, 0, format, GL_UNSIGNED_BYTE, image.data);
     size = image.size();
     type = image.type();

@@ -27,6 +27,7 @@ struct GpuImage {
   GLuint texture = 0;
   cv::Size size;
   int type = -1;
+  cv::Mat bgra;  // scratch: 3-channel images go up as BGRA, the driver's native layout
 
   void upload(const GlFunctions& gl, const cv::Mat& image, bool mipmaps = false);
   void destroy(const GlFunctions& gl);
