@@ -92,7 +92,10 @@ struct CameraFrame {
 };
 
 struct FrameResult {
-  StageTimings timings;  // "background", "occluder", "content", "composite", "total" (ms, CPU side)
+  // "upload" (camera image, undistorted on the CPU when asked), "background", "occluder",
+  // "content", "composite", "total", in ms of CPU time on the calling thread: GL runs
+  // asynchronously, and the wait for the rasteriser shows up in read_pixels' "readback".
+  StageTimings timings;
   std::string backend;   // platform that drew it ("egl-surfaceless", "osmesa", ...)
 };
 
@@ -143,8 +146,9 @@ class Renderer {
   // (intrinsics, image type or size), InvalidState for GL failures.
   FrameResult render(const CameraFrame& frame);
 
-  // Copies the last frame out: rows top-down, `row_stride` bytes apart (0: tight). `size` must
-  // be the output size. Records "readback" in `timings` when given.
+  // Copies the last frame out: rows top-down, `row_stride` bytes apart (0: tight), so the
+  // destination holds at least (height - 1) * row_stride + width * bytes_per_pixel bytes of the
+  // output size. Records "readback" in `timings` when given.
   void read_pixels(void* destination, PixelFormat format, std::size_t row_stride = 0,
                    StageTimings* timings = nullptr);
   // The last frame as a CV_8UC3 BGR image.
