@@ -405,7 +405,7 @@ void Renderer::set_lighting(const Lighting& lighting) {
   impl_->options.lighting = lighting;
 }
 
-FrameResult Renderer::render(const CameraFrame& frame) {
+RenderResult Renderer::render(const CameraFrame& frame) {
   StageTimer total, timer;
   frame.intrinsics.check("camera");
   if (!frame.image.empty()) {
@@ -423,7 +423,7 @@ FrameResult Renderer::render(const CameraFrame& frame) {
     throw InvalidArgument("frame image " + size_text(frame.image.size()) + " exceeds what " + r.gl_renderer +
                           " can sample: " + std::to_string(r.max_texture_side) + " pixels per side");
   }
-  FrameResult result;
+  RenderResult result;
   result.backend = r.platform->name();
   ContextScope scope(*r.platform);
   const CameraIntrinsics out = detail::scale_intrinsics(frame.intrinsics, r.options.size);

@@ -29,7 +29,7 @@ TEST(Memory, TenThousandFramesKeepResidentMemoryFlat) {
   auto frame = [&](int i) {
     image.setTo(cv::Scalar(i % 255, (3 * i) % 255, 100));
     renderer.set_transform(sphere, test::scale_and_translate(0.3, {0.2 * std::sin(i * 0.01), 0, 0}));
-    FrameResult r = renderer.render({camera, test::look_at({0, -0.5, -2.0 - 0.0001 * i}, {0, 0, 0}), image});
+    RenderResult r = renderer.render({camera, test::look_at({0, -0.5, -2.0 - 0.0001 * i}, {0, 0, 0}), image});
     renderer.read_pixels(out.data(), PixelFormat::kRgba8, 0, &r.timings);
   };
   // Under ASan the frames still run (LeakSanitizer checks them at exit), fewer of them, and RSS

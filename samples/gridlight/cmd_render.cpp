@@ -181,7 +181,7 @@ int run_render(const RenderArgs& a) {
     }
   }
 
-  FrameResult result = renderer.render(frame);
+  RenderResult result = renderer.render(frame);
   if (!a.out.empty()) {
     const cv::Mat image = renderer.read_image();
     write_image_file(a.out, image);
@@ -215,7 +215,7 @@ int run_render(const RenderArgs& a) {
     const double cpu_start = process_cpu_ms();
     StageTimer timer;
     for (int i = 0; i < a.repeat; ++i) {
-      FrameResult r = renderer.render(frame);
+      RenderResult r = renderer.render(frame);
       renderer.read_pixels(buffer.data(), PixelFormat::kBgr8, 0, &r.timings);
       for (const auto& s : r.timings.stages) total.add(s.stage, s.milliseconds / a.repeat);
     }

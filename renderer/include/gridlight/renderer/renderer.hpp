@@ -6,7 +6,7 @@
 //   ObjectId bunny = renderer.add_object(load_mesh("bunny.ply"), Material{}, world_from_bunny);
 //   renderer.set_occluder(scan);                   // hides content behind the real object
 //   CameraFrame frame{intrinsics, cam_from_world, camera_image};
-//   FrameResult r = renderer.render(frame);        // draws; r.timings has the stages
+//   RenderResult r = renderer.render(frame);        // draws; r.timings has the stages
 //   cv::Mat bgr = renderer.read_image();           // or read_pixels() into your own buffer
 //
 // Conventions (one set, shared with the rest of Gridlight):
@@ -91,7 +91,7 @@ struct CameraFrame {
   cv::Mat image;
 };
 
-struct FrameResult {
+struct RenderResult {
   // "upload" (camera image, undistorted on the CPU when asked), "background", "occluder",
   // "content", "composite", "total", in ms of CPU time on the calling thread: GL runs
   // asynchronously, and the wait for the rasteriser shows up in read_pixels' "readback".
@@ -144,7 +144,7 @@ class Renderer {
 
   // Draws one frame into the renderer's framebuffer. Throws InvalidArgument for a bad frame
   // (intrinsics, image type or size), InvalidState for GL failures.
-  FrameResult render(const CameraFrame& frame);
+  RenderResult render(const CameraFrame& frame);
 
   // Copies the last frame out: rows top-down, `row_stride` bytes apart (0: tight), so the
   // destination holds at least (height - 1) * row_stride + width * bytes_per_pixel bytes of the
