@@ -1,7 +1,7 @@
 find_package(assimp REQUIRED)
 
 gridlight_add_library(gridlight_mesh
-  SOURCES src/triangle_mesh.cpp src/mesh_io.cpp
+  SOURCES src/triangle_mesh.cpp src/mesh_io.cpp src/ply_header_check.cpp
   PUBLIC_LINKS gridlight_core opencv_core
   PRIVATE_LINKS assimp::assimp)
 

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/mesh/triangle_mesh.hpp"
@@ -27,6 +28,28 @@ TEST(LoadMesh, MissingOrMalformedFilesGiveFileErrors) {
   std::ofstream(p) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n";
   EXPECT_THROW(load_mesh(p.string()), FileError);
   std::filesystem::remove(p);
+}
+
+// Assimp itself crashes, asserts or hangs on these; they must be plain FileErrors.
+TEST(LoadMesh, TruncatedPlyFilesAreFileErrorsNotCrashes) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string binary = kData + "/meshes/igea/igea_tri.ply", ascii = kData + "/meshes/stanford_bunny/bun_zipper_res2.ply";
+  auto cut = [&](const std::string& src, size_t bytes, const std::string& name) {
+    std::ifstream in(src, std::ios::binary);
+    std::string data(bytes, '\0');
+    in.read(&data[0], static_cast<std::streamsize>(bytes));
+    const auto p = dir / name;
+    std::ofstream(p, std::ios::binary).write(data.data(), static_cast<std::streamsize>(in.gcount()));
+    return p.string();
+  };
+  for (const auto& [src, bytes, name] : {std::tuple<std::string, size_t, std::string>{binary, 400, "gl-cut-binary.ply"},
+                                         {binary, 100000, "gl-cut-binary-data.ply"},
+                                         {ascii, 3000, "gl-cut-ascii.ply"},
+                                         {ascii, 100, "gl-cut-header.ply"}}) {
+    const std::string p = cut(src, bytes, name);
+    EXPECT_THROW(load_mesh(p), FileError) << name;
+    std::filesystem::remove(p);
+  }
 }
 
 TEST(SavePly, RoundTripsThroughTheLoaderInBothEncodings) {

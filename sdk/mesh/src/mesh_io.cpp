@@ -8,6 +8,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/mesh/triangle_mesh.hpp"
+#include "ply_header_check.hpp"
 
 namespace gridlight {
 
@@ -16,6 +17,7 @@ TriangleMesh load_mesh(const std::string& path, const MeshLoadOptions& options) 
   std::error_code ec;
   if (!fs::exists(path, ec)) throw FileError(path, "", "file not found");
   if (fs::is_directory(path, ec)) throw FileError(path, "", "is a folder, expected a mesh file");
+  detail::check_ply_complete(path);
   Assimp::Importer importer;
   unsigned flags = aiProcess_Triangulate | aiProcess_SortByPType;
   if (options.merge_duplicate_vertices) flags |= aiProcess_JoinIdenticalVertices;
