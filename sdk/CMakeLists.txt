@@ -5,8 +5,8 @@ foreach(module core geometry mesh calibration sim structured_light features trac
     add_subdirectory(${module})
   endif()
 endforeach()
-# Projector-camera calibration needs the structured-light decoder, so it comes after it.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/calibration/procam/CMakeLists.txt AND NOT procam IN_LIST GRIDLIGHT_SKIP_MODULES
-   AND TARGET gridlight_structured_light)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/calibration/procam/module.cmake OPTIONAL)
+# Projector-camera calibration needs the structured-light decoder, which itself needs
+# calibration's rig files: it joins after the loop.
+if(TARGET gridlight_structured_light AND NOT procam IN_LIST GRIDLIGHT_SKIP_MODULES)
+  add_subdirectory(calibration/procam)
 endif()

@@ -7,7 +7,8 @@ target_include_directories(gridlight PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(gridlight PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 # Every SDK module that exists; a subcommand uses what it needs.
 foreach(lib gridlight_core gridlight_geometry gridlight_calibration gridlight_sim
-            gridlight_structured_light gridlight_features gridlight_tracking gridlight_renderer)
+            gridlight_structured_light gridlight_features gridlight_tracking gridlight_renderer
+            gridlight_procam_calibration gridlight_platform)
   if(TARGET ${lib})
     target_link_libraries(gridlight PRIVATE ${lib})
   endif()

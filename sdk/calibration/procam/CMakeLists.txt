@@ -20,15 +20,6 @@ target_link_libraries(gridlight_procam_evaluate PRIVATE gridlight_procam_calibra
 target_compile_definitions(gridlight_procam_evaluate PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 gridlight_set_warnings(gridlight_procam_evaluate)
 
-# The `gridlight` command line (samples/, configured after sdk/) links the SDK targets it lists by
-# name, and this one is not in its list yet: link it from here once that target exists, so
-# samples/gridlight/cmd_calibrate.cpp builds. Remove when samples/gridlight/CMakeLists.txt names it.
-function(gridlight_procam_link_cli)
-  if(TARGET gridlight)
-    target_link_libraries(gridlight PRIVATE gridlight_procam_calibration)
-  endif()
-endfunction()
-cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL gridlight_procam_link_cli)
 
 gridlight_add_test(procam_calibration_synthetic_test
   SOURCES tests/procam_synthetic_test.cpp
