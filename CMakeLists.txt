@@ -13,6 +13,7 @@ endif()
 option(GRIDLIGHT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GRIDLIGHT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(GRIDLIGHT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(GRIDLIGHT_FUZZ "Build the libFuzzer targets (clang) and run each briefly as a test" OFF)
 # Real captures and meshes live beside the checkout, read in place (never copied).
 set(GRIDLIGHT_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the shared test data (procam, oxford, meshes)")

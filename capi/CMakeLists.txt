@@ -1,6 +1,6 @@
 # libgridlight: the stable C ABI, one shared library with the SDK linked in.
 add_library(gridlight_capi SHARED
-  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp)
+  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp src/c_api_renderer.cpp)
 add_library(Gridlight::gridlight ALIAS gridlight_capi)
 set_target_properties(gridlight_capi PROPERTIES
   OUTPUT_NAME gridlight
@@ -14,7 +14,7 @@ set_target_properties(gridlight_capi PROPERTIES
 target_include_directories(gridlight_capi
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light gridlight_tracking opencv_imgproc)
+target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light gridlight_tracking gridlight_renderer opencv_imgproc)
 target_link_libraries(gridlight_capi PRIVATE opencv_imgcodecs)
 target_compile_definitions(gridlight_capi PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map -Wl,--no-undefined)
@@ -67,3 +67,33 @@ if(GRIDLIGHT_BUILD_TESTS AND GRIDLIGHT_ABIDIFF AND NOT GRIDLIGHT_SANITIZE)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_abi.cmake)
 endif()
 
+
+# Session entry points on frames from the C ABI's virtual rig.
+gridlight_add_test(capi_session_test
+  SOURCES tests/capi_session_test.cpp
+  LINKS gridlight_capi gridlight_sim opencv_imgproc Threads::Threads)
+
+# libFuzzer targets over the C ABI, each run for GRIDLIGHT_FUZZ_SECONDS as a test, starting from
+# the committed seed corpus (new inputs go to a scratch folder, never into the repository).
+set(GRIDLIGHT_FUZZ_SECONDS 60 CACHE STRING "How long each fuzz test runs")
+if(GRIDLIGHT_FUZZ)
+  foreach(fuzzer rig_file_fuzzer frame_fuzzer)
+    add_executable(${fuzzer} fuzz/${fuzzer}.cpp)
+    target_link_libraries(${fuzzer} PRIVATE gridlight_capi)
+    target_link_options(${fuzzer} PRIVATE -fsanitize=fuzzer)
+    gridlight_set_warnings(${fuzzer})
+  endforeach()
+  add_test(NAME fuzz_rig_file_loading_runs_clean
+           COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+                   sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
+                   ${CMAKE_CURRENT_BINARY_DIR}/fuzz-rig $<TARGET_FILE:rig_file_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/rig)
+  add_test(NAME fuzz_frame_ingestion_runs_clean
+           COMMAND sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
+                   ${CMAKE_CURRENT_BINARY_DIR}/fuzz-frame $<TARGET_FILE:frame_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/frame)
+  set_tests_properties(fuzz_rig_file_loading_runs_clean fuzz_frame_ingestion_runs_clean PROPERTIES
+                       TIMEOUT 900 LABELS fuzz)
+endif()
+
+gridlight_add_test(capi_renderer_test
+  SOURCES tests/capi_renderer_test.cpp
+  LINKS gridlight_capi)

@@ -4,9 +4,19 @@
 # maybe-uninitialized is off: GCC 12 reports false positives inside inlined cv::Matx at -O3.
 function(gridlight_set_warnings target)
   target_compile_options(${target} PRIVATE
-    $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Werror -Wno-error=deprecated-declarations -Wno-maybe-uninitialized>
+    $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Werror -Wno-error=deprecated-declarations>
+    $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU>>:-Wno-maybe-uninitialized>
     $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Werror>)
 endfunction()
+
+# Fuzzing (clang only): all code gets libFuzzer's coverage instrumentation, the fuzz targets link
+# its driver. Used together with GRIDLIGHT_SANITIZE.
+if(GRIDLIGHT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GRIDLIGHT_FUZZ needs clang (CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 if(GRIDLIGHT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -64,18 +64,8 @@ GRIDLIGHT_API int32_t gridlight_set_log_callback(gridlight_log_callback callback
 
 GRIDLIGHT_API int32_t gridlight_pose_to_gl_view(const gridlight_pose* pose, float out_matrix[16]) {
   return capi::guarded("gridlight_pose_to_gl_view", [&] {
-    if (pose == nullptr) throw InvalidArgument("cam_from_world is NULL");
     if (out_matrix == nullptr) throw InvalidArgument("out_matrix is NULL");
-    RigidTransform T;
-    for (int i = 0; i < 9; ++i) T.R.val[i] = pose->rotation[i];
-    for (int i = 0; i < 3; ++i) T.t[i] = pose->translation[i];
-    for (double v : pose->rotation) {
-      if (!std::isfinite(v)) throw InvalidArgument("cam_from_world.rotation has a non-finite value");
-    }
-    for (double v : pose->translation) {
-      if (!std::isfinite(v)) throw InvalidArgument("cam_from_world.translation has a non-finite value");
-    }
-    if (!is_rotation(T.R, 1e-5)) throw InvalidArgument("cam_from_world.rotation is not a rotation matrix");
+    const RigidTransform T = capi::pose_from_c(pose, "cam_from_world");
     const GlMatrix m = to_gl_matrix(gl_view_matrix(T));
     for (int i = 0; i < 16; ++i) out_matrix[i] = m[i];
     return GRIDLIGHT_OK;

@@ -13,50 +13,6 @@ using namespace gridlight;
 
 namespace {
 
-CameraIntrinsics from_c(const gridlight_intrinsics* in, const char* what) {
-  if (in == nullptr) throw InvalidArgument(std::string(what) + " is NULL");
-  if (in->reserved != 0) throw InvalidArgument(std::string(what) + ".reserved must be 0");
-  const int n = in->distortion_count;
-  if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12) {
-    throw InvalidArgument(std::string(what) + ".distortion_count must be 0, 4, 5, 8 or 12, got " + std::to_string(n));
-  }
-  CameraIntrinsics c;
-  c.image_size = {in->width, in->height};
-  c.fx = in->fx;
-  c.fy = in->fy;
-  c.cx = in->cx;
-  c.cy = in->cy;
-  c.distortion.assign(in->distortion, in->distortion + n);
-  c.check(what);
-  return c;
-}
-
-void to_c(const CameraIntrinsics& c, gridlight_intrinsics* out) {
-  *out = gridlight_intrinsics{};
-  out->width = c.image_size.width;
-  out->height = c.image_size.height;
-  out->fx = c.fx;
-  out->fy = c.fy;
-  out->cx = c.cx;
-  out->cy = c.cy;
-  out->distortion_count = static_cast<int32_t>(c.distortion.size());
-  for (size_t i = 0; i < c.distortion.size() && i < 12; ++i) out->distortion[i] = c.distortion[i];
-}
-
-RigidTransform from_c(const gridlight_pose* p, const char* what) {
-  if (p == nullptr) throw InvalidArgument(std::string(what) + " is NULL");
-  RigidTransform T;
-  for (int i = 0; i < 9; ++i) T.R.val[i] = p->rotation[i];
-  for (int i = 0; i < 3; ++i) T.t[i] = p->translation[i];
-  for (int i = 0; i < 9; ++i) {
-    if (!std::isfinite(T.R.val[i])) throw InvalidArgument(std::string(what) + ".rotation has a non-finite value");
-  }
-  for (int i = 0; i < 3; ++i) {
-    if (!std::isfinite(T.t[i])) throw InvalidArgument(std::string(what) + ".translation has a non-finite value");
-  }
-  return T;
-}
-
 int32_t hand_out(gridlight_rig** out, RigCalibration rig) {
   *out = new gridlight_rig{std::move(rig)};
   return GRIDLIGHT_OK;
@@ -97,9 +53,9 @@ GRIDLIGHT_API int32_t gridlight_rig_create(const gridlight_intrinsics* camera, c
     if (out_rig == nullptr) throw InvalidArgument("out_rig is NULL");
     *out_rig = nullptr;
     RigCalibration rig;
-    rig.camera = from_c(camera, "camera");
-    rig.projector = from_c(projector, "projector");
-    rig.prj_from_cam = from_c(prj_from_cam, "prj_from_cam");
+    rig.camera = capi::intrinsics_from_c(camera, "camera");
+    rig.projector = capi::intrinsics_from_c(projector, "projector");
+    rig.prj_from_cam = capi::pose_from_c(prj_from_cam, "prj_from_cam");
     rig.check();
     return hand_out(out_rig, std::move(rig));
   });
@@ -111,12 +67,9 @@ GRIDLIGHT_API int32_t gridlight_rig_get(const gridlight_rig* rig, gridlight_intr
                                         gridlight_intrinsics* projector, gridlight_pose* prj_from_cam) {
   return capi::guarded("gridlight_rig_get", [&] {
     if (rig == nullptr) throw InvalidArgument("rig is NULL");
-    if (camera) to_c(rig->rig.camera, camera);
-    if (projector) to_c(rig->rig.projector, projector);
-    if (prj_from_cam) {
-      for (int i = 0; i < 9; ++i) prj_from_cam->rotation[i] = rig->rig.prj_from_cam.R.val[i];
-      for (int i = 0; i < 3; ++i) prj_from_cam->translation[i] = rig->rig.prj_from_cam.t[i];
-    }
+    if (camera) capi::intrinsics_to_c(rig->rig.camera, camera);
+    if (projector) capi::intrinsics_to_c(rig->rig.projector, projector);
+    if (prj_from_cam) capi::pose_to_c(rig->rig.prj_from_cam, prj_from_cam);
     return GRIDLIGHT_OK;
   });
 }

@@ -17,11 +17,6 @@ struct gridlight_session {
   capi::ScanFunction scan;
 };
 
-struct gridlight_scan {
-  ScanResult result;
-  int map_points = 0;
-  double milliseconds = 0;
-};
 
 static_assert(sizeof(gridlight_session_options) == 24, "version 1 of gridlight_session_options is 24 bytes");
 static_assert(sizeof(gridlight_scan_options) == 24, "version 1 of gridlight_scan_options is 24 bytes");
@@ -53,6 +48,7 @@ int32_t reason_code(TrackingReason r) {
     case TrackingReason::kHighReprojectionError: return GRIDLIGHT_REASON_HIGH_REPROJECTION_ERROR;
     case TrackingReason::kImplausiblePose: return GRIDLIGHT_REASON_IMPLAUSIBLE_POSE;
     case TrackingReason::kFewInliers: return GRIDLIGHT_REASON_FEW_INLIERS;
+    case TrackingReason::kAmbiguousPose: return GRIDLIGHT_REASON_AMBIGUOUS_POSE;
   }
   return GRIDLIGHT_REASON_NONE;
 }
@@ -198,10 +194,7 @@ GRIDLIGHT_API int32_t gridlight_session_track(gridlight_session* session, const 
     out.matches = r.matches;
     out.inliers = r.inliers;
     out.rms_px = r.rms_px;
-    if (r.cam_from_world) {
-      for (int i = 0; i < 9; ++i) out.cam_from_world.rotation[i] = r.cam_from_world->R.val[i];
-      for (int i = 0; i < 3; ++i) out.cam_from_world.translation[i] = r.cam_from_world->t[i];
-    }
+    if (r.cam_from_world) capi::pose_to_c(*r.cam_from_world, &out.cam_from_world);
     out.timestamp = frame->timestamp;
     out.milliseconds = r.timings.get("total");
     return capi::write_output("gridlight_session_track", out_result, sizeof(gridlight_frame_result), out);
@@ -237,6 +230,7 @@ GRIDLIGHT_API const char* gridlight_tracking_reason_string(int32_t reason) {
     case GRIDLIGHT_REASON_HIGH_REPROJECTION_ERROR: return "high reprojection error";
     case GRIDLIGHT_REASON_IMPLAUSIBLE_POSE: return "implausible pose";
     case GRIDLIGHT_REASON_FEW_INLIERS: return "few inliers";
+    case GRIDLIGHT_REASON_AMBIGUOUS_POSE: return "ambiguous pose";
     default: return "unknown reason";
   }
 }

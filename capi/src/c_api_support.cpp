@@ -99,4 +99,68 @@ cv::Mat to_bgr(const gridlight_image_view* view, const char* what) {
   return out;
 }
 
+CameraIntrinsics intrinsics_from_c(const gridlight_intrinsics* in, const char* what) {
+  if (in == nullptr) throw InvalidArgument(std::string(what) + " is NULL");
+  if (in->reserved != 0) throw InvalidArgument(std::string(what) + ".reserved must be 0");
+  const int n = in->distortion_count;
+  if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12) {
+    throw InvalidArgument(std::string(what) + ".distortion_count must be 0, 4, 5, 8 or 12, got " + std::to_string(n));
+  }
+  CameraIntrinsics c;
+  c.image_size = {in->width, in->height};
+  c.fx = in->fx;
+  c.fy = in->fy;
+  c.cx = in->cx;
+  c.cy = in->cy;
+  c.distortion.assign(in->distortion, in->distortion + n);
+  c.check(what);
+  return c;
+}
+
+void intrinsics_to_c(const CameraIntrinsics& c, gridlight_intrinsics* out) {
+  *out = gridlight_intrinsics{};
+  out->width = c.image_size.width;
+  out->height = c.image_size.height;
+  out->fx = c.fx;
+  out->fy = c.fy;
+  out->cx = c.cx;
+  out->cy = c.cy;
+  out->distortion_count = static_cast<int32_t>(c.distortion.size());
+  for (size_t i = 0; i < c.distortion.size() && i < 12; ++i) out->distortion[i] = c.distortion[i];
+}
+
+RigidTransform pose_from_c(const gridlight_pose* p, const char* what) {
+  const std::string w(what);
+  if (p == nullptr) throw InvalidArgument(w + " is NULL");
+  RigidTransform T;
+  for (int i = 0; i < 9; ++i) {
+    if (!std::isfinite(p->rotation[i])) throw InvalidArgument(w + ".rotation has a non-finite value");
+    T.R.val[i] = p->rotation[i];
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(p->translation[i])) throw InvalidArgument(w + ".translation has a non-finite value");
+    T.t[i] = p->translation[i];
+  }
+  if (!is_rotation(T.R, 1e-5)) throw InvalidArgument(w + ".rotation is not a rotation matrix");
+  return T;
+}
+
+void pose_to_c(const RigidTransform& T, gridlight_pose* out) {
+  for (int i = 0; i < 9; ++i) out->rotation[i] = T.R.val[i];
+  for (int i = 0; i < 3; ++i) out->translation[i] = T.t[i];
+}
+
+cv::Matx44d matrix_from_c(const double* m, const char* what) {
+  if (m == nullptr) return cv::Matx44d::eye();
+  cv::Matx44d M;
+  for (int i = 0; i < 16; ++i) {
+    if (!std::isfinite(m[i])) throw InvalidArgument(std::string(what) + " has a non-finite value");
+    M.val[i] = m[i];
+  }
+  if (M(3, 0) != 0 || M(3, 1) != 0 || M(3, 2) != 0 || M(3, 3) != 1) {
+    throw InvalidArgument(std::string(what) + " is not affine (last row must be 0 0 0 1)");
+  }
+  return M;
+}
+
 }  // namespace gridlight::capi

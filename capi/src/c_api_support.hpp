@@ -8,9 +8,20 @@
 #include <cstring>
 #include <string>
 
+#include "gridlight/geometry/camera_model.hpp"
+#include "gridlight/geometry/rigid_transform.hpp"
 #include "gridlight/gridlight.h"
 
 namespace gridlight::capi {
+
+// The frozen value types to and from the SDK's, validated (InvalidArgument naming `what`).
+CameraIntrinsics intrinsics_from_c(const gridlight_intrinsics* in, const char* what);
+void intrinsics_to_c(const CameraIntrinsics& in, gridlight_intrinsics* out);
+// `require_rotation`: the rotation must be orthonormal (poses); finite values are always required.
+RigidTransform pose_from_c(const gridlight_pose* pose, const char* what);
+void pose_to_c(const RigidTransform& pose, gridlight_pose* out);
+// A row-major 4x4 affine matrix; NULL gives the identity.
+cv::Matx44d matrix_from_c(const double* m, const char* what);
 
 // Records `message` as this thread's last error and returns `status`.
 int32_t fail(int32_t status, const std::string& message);

@@ -68,18 +68,7 @@ GRIDLIGHT_API int32_t gridlight_virtual_rig_render(gridlight_virtual_rig* vr, in
       case GRIDLIGHT_PROJECT_PATTERN: projector = vr->pattern; break;
       default: throw InvalidArgument("what must be a GRIDLIGHT_PROJECT_* value, got " + std::to_string(what));
     }
-    RigidTransform cam_from_world;
-    if (pose != nullptr) {
-      for (int i = 0; i < 9; ++i) cam_from_world.R.val[i] = pose->rotation[i];
-      for (int i = 0; i < 3; ++i) cam_from_world.t[i] = pose->translation[i];
-      for (double v : pose->rotation) {
-        if (!std::isfinite(v)) throw InvalidArgument("cam_from_world has a non-finite value");
-      }
-      for (double v : pose->translation) {
-        if (!std::isfinite(v)) throw InvalidArgument("cam_from_world has a non-finite value");
-      }
-      if (!is_rotation(cam_from_world.R, 1e-5)) throw InvalidArgument("cam_from_world.rotation is not a rotation matrix");
-    }
+    const RigidTransform cam_from_world = pose ? capi::pose_from_c(pose, "cam_from_world") : RigidTransform{};
     const cv::Size size = vr->rig->rig().camera.image_size;
     if (stride_bytes < size.width * 3) throw InvalidArgument("stride_bytes is shorter than a row of BGR8 pixels");
     const uint64_t needed = static_cast<uint64_t>(stride_bytes) * (size.height - 1) + size.width * 3;

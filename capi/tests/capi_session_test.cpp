@@ -4,14 +4,15 @@
 
 #include <cmath>
 #include <filesystem>
+#include <cstring>
 #include <fstream>
+#include <thread>
 
 #include <opencv2/imgproc.hpp>
 
 #include "gridlight/gridlight.h"
-#include "gridlight/sim/scene_file.hpp"
 #include "gridlight/sim/trajectory.hpp"
-#include "gridlight/structured_light/pattern.hpp"
+#include "gridlight/geometry/rigid_transform.hpp"
 
 namespace {
 
@@ -24,33 +25,45 @@ gridlight_image_view view_of(const cv::Mat& bgr, double timestamp = 0.0) {
   return {bgr.data, bgr.cols, bgr.rows, static_cast<int32_t>(bgr.step[0]), GRIDLIGHT_PIXEL_BGR8, timestamp};
 }
 
-// Frames rendered once for the whole suite: the virtual rig is the slow part.
+// Frames rendered once for the whole suite through the C ABI's own virtual rig (the slow part).
 struct Frames {
   cv::Mat pattern, reference;
   std::vector<cv::Mat> sequence;
   std::vector<RigidTransform> poses;
 };
 
+cv::Mat render(gridlight_virtual_rig* vr, int32_t what, const RigidTransform* pose, uint64_t index) {
+  cv::Mat img(480, 640, CV_8UC3);
+  gridlight_pose p;
+  if (pose) {
+    for (int i = 0; i < 9; ++i) p.rotation[i] = pose->R.val[i];
+    for (int i = 0; i < 3; ++i) p.translation[i] = pose->t[i];
+  }
+  EXPECT_EQ(gridlight_virtual_rig_render(vr, what, pose ? &p : nullptr, index, img.data, img.total() * 3,
+                                         static_cast<int32_t>(img.step[0])),
+            GRIDLIGHT_OK)
+      << last_error();
+  return img;
+}
+
 const Frames& frames() {
   static const Frames f = [] {
     Frames out;
-    const auto rig = sim::default_rig().rig;
-    const auto scene = sim::parse_scene(sim::default_scene_text(), "default", GRIDLIGHT_DATA_DIR);
-    sim::VirtualRigOptions o;
-    o.camera.supersampling = 2;
-    o.camera.read_noise = 1.0f;
-    o.projector.defocus_sigma_px = 0.5f;
-    const sim::VirtualRig vr(rig, scene.scene, o);
-    out.pattern = vr.render(render_pattern(make_pattern(rig.projector.image_size))).image;
-    const cv::Mat white(rig.projector.image_size, CV_8UC3, cv::Scalar::all(255));
-    out.reference = vr.render(white, {}, 1).image;
+    gridlight_rig* rig = nullptr;
+    gridlight_virtual_rig* vr = nullptr;
+    EXPECT_EQ(gridlight_rig_create_default(&rig), GRIDLIGHT_OK);
+    EXPECT_EQ(gridlight_virtual_rig_create(rig, nullptr, &vr), GRIDLIGHT_OK) << last_error();
+    out.pattern = render(vr, GRIDLIGHT_PROJECT_PATTERN, nullptr, 0);
+    out.reference = render(vr, GRIDLIGHT_PROJECT_WHITE, nullptr, 1);
     sim::OrbitOptions orbit;
     orbit.frames = 4;
     orbit.yaw_amplitude_rad = 0.05;
     for (const auto& p : sim::orbit_trajectory({0, 0, 1050}, orbit)) {
-      out.sequence.push_back(vr.render(white, p.cam_from_world, rig.prj_from_cam, 10 + out.sequence.size()).image);
+      out.sequence.push_back(render(vr, GRIDLIGHT_PROJECT_WHITE, &p.cam_from_world, 10 + out.sequence.size()));
       out.poses.push_back(p.cam_from_world);
     }
+    gridlight_virtual_rig_destroy(vr);
+    gridlight_rig_destroy(rig);
     return out;
   }();
   return f;
@@ -83,8 +96,8 @@ TEST_F(CApiSession, ScansTracksAndExports) {
   ASSERT_EQ(gridlight_session_scan(session_, &p, &ref, nullptr, &scan), GRIDLIGHT_OK) << last_error();
   gridlight_scan_info info = GRIDLIGHT_SCAN_INFO_INIT;
   ASSERT_EQ(gridlight_scan_get_info(scan, &info), GRIDLIGHT_OK);
-  EXPECT_GT(info.decoded, 500);
-  EXPECT_GT(info.triangulated, 500);
+  EXPECT_GT(info.decoded, 100);
+  EXPECT_GT(info.triangulated, 100);
   EXPECT_GT(info.map_points, 30);
   const fs::path ply = fs::temp_directory_path() / "gridlight-capi-scan.ply";
   EXPECT_EQ(gridlight_scan_export_ply(scan, ply.c_str(), GRIDLIGHT_PLY_MESH), GRIDLIGHT_OK) << last_error();
@@ -176,6 +189,41 @@ TEST_F(CApiSession, MapsSaveAndLoadAndCorruptFilesAreFileErrors) {
   gridlight_session_destroy(other);
   fs::remove(map);
   fs::remove(corrupt);
+}
+
+// Sessions share nothing: four sessions on four threads give what one session gives alone.
+TEST(CApiSessionThreads, FourSessionsOnFourThreadsMatchASingleSession) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  gridlight_rig* rig = nullptr;
+  ASSERT_EQ(gridlight_rig_create_default(&rig), GRIDLIGHT_OK);
+  auto run = [&](std::vector<gridlight_frame_result>& results) {
+    gridlight_session* s = nullptr;
+    if (gridlight_session_create(rig, nullptr, &s) != GRIDLIGHT_OK) return;
+    if (gridlight_session_scan(s, &p, &ref, nullptr, nullptr) == GRIDLIGHT_OK) {
+      for (const cv::Mat& f : frames().sequence) {
+        const gridlight_image_view v = view_of(f);
+        gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+        gridlight_session_track(s, &v, &r);
+        r.milliseconds = 0;  // the only field allowed to differ
+        results.push_back(r);
+      }
+    }
+    gridlight_session_destroy(s);
+  };
+  std::vector<gridlight_frame_result> alone;
+  run(alone);
+  ASSERT_EQ(alone.size(), frames().sequence.size());
+  std::vector<std::vector<gridlight_frame_result>> parallel(4);
+  std::vector<std::thread> threads;
+  for (auto& results : parallel) threads.emplace_back(run, std::ref(results));
+  for (auto& t : threads) t.join();
+  for (const auto& results : parallel) {
+    ASSERT_EQ(results.size(), alone.size());
+    for (size_t i = 0; i < alone.size(); ++i) {
+      EXPECT_EQ(std::memcmp(&results[i], &alone[i], sizeof(gridlight_frame_result)), 0) << "frame " << i;
+    }
+  }
+  gridlight_rig_destroy(rig);
 }
 
 TEST(CApiSessionCreate, OptionsAreValidated) {

@@ -3,7 +3,8 @@
  *
  * Scans the virtual rig's default scene (pattern frame + white-light reference frame), then tracks
  * a short camera orbit and prints one line per frame: state, inliers and the cam_from_world pose.
- * Frames are written as PNGs to the output folder.
+ * Each tracked frame gets a virtual cube and axes drawn over it with the tracked pose, hidden
+ * behind the scanned surface; frames and overlays are written as PNGs to the output folder.
  *
  *   cc -std=c99 c_minimal.c $(pkg-config --cflags --libs gridlight) -lm -o c_minimal
  *   ./c_minimal OUT_DIR [FRAMES]
@@ -44,6 +45,12 @@ int main(int argc, char** argv) {
   gridlight_virtual_rig* vr = NULL;
   gridlight_session* session = NULL;
   gridlight_scan* scan = NULL;
+  gridlight_renderer* renderer = NULL;
+  gridlight_renderer_options renderer_options = GRIDLIGHT_RENDERER_OPTIONS_INIT;
+  /* A 60 mm cube floating before the scene, and axes at the world origin's depth. */
+  const double world_from_cube[16] = {1, 0, 0, 30, 0, 1, 0, 40, 0, 0, 1, 930, 0, 0, 0, 1};
+  const double world_from_axes[16] = {1, 0, 0, -60, 0, 1, 0, 0, 0, 0, 1, 1000, 0, 0, 0, 1};
+  unsigned char* overlay = NULL;
   gridlight_intrinsics cam;
   gridlight_virtual_rig_options vr_options = GRIDLIGHT_VIRTUAL_RIG_OPTIONS_INIT;
   gridlight_scan_info info = GRIDLIGHT_SCAN_INFO_INIT;
@@ -63,7 +70,8 @@ int main(int argc, char** argv) {
   pattern = malloc(bytes);
   reference = malloc(bytes);
   frame = malloc(bytes);
-  if (!pattern || !reference || !frame) goto done;
+  overlay = malloc(bytes);
+  if (!pattern || !reference || !frame || !overlay) goto done;
   if (!check(gridlight_virtual_rig_render(vr, GRIDLIGHT_PROJECT_PATTERN, NULL, 0, pattern, bytes, stride), "render pattern frame")) goto done;
   if (!check(gridlight_virtual_rig_render(vr, GRIDLIGHT_PROJECT_WHITE, NULL, 1, reference, bytes, stride), "render reference frame")) goto done;
   pattern_view.data = pattern;
@@ -85,6 +93,13 @@ int main(int argc, char** argv) {
   printf("scan: %d nodes decoded, %d triangulated, %d map points, %.1f ms\n", info.decoded, info.triangulated,
          info.map_points, info.milliseconds);
 
+  renderer_options.width = cam.width;
+  renderer_options.height = cam.height;
+  if (!check(gridlight_renderer_create(&renderer_options, &renderer), "gridlight_renderer_create")) goto done;
+  if (!check(gridlight_renderer_add_shape(renderer, GRIDLIGHT_SHAPE_CUBE, 60.0, world_from_cube, NULL), "add cube")) goto done;
+  if (!check(gridlight_renderer_add_shape(renderer, GRIDLIGHT_SHAPE_AXES, 80.0, world_from_axes, NULL), "add axes")) goto done;
+  if (!check(gridlight_renderer_set_occluder(renderer, scan), "gridlight_renderer_set_occluder")) goto done;
+
   printf("frame,state,inliers,rx_deg_yaw_truth,r0,r1,r2,r3,r4,r5,r6,r7,r8,tx,ty,tz\n");
   for (i = 0; i < frames; ++i) {
     const double yaw = 0.05 * sin(6.2831853 * i / (frames > 1 ? frames - 1 : 1));
@@ -100,10 +115,19 @@ int main(int argc, char** argv) {
     printf("\n");
     snprintf(path, sizeof(path), "%s/frame_%04d.png", out, i);
     if (!check(gridlight_image_write(&frame_view, path), "write frame")) goto done;
+    if (r.has_pose) {
+      gridlight_image_view overlay_view = frame_view;
+      overlay_view.data = overlay;
+      if (!check(gridlight_renderer_render(renderer, &cam, &r.cam_from_world, &frame_view, overlay, bytes, stride,
+                                           GRIDLIGHT_PIXEL_BGR8), "gridlight_renderer_render")) goto done;
+      snprintf(path, sizeof(path), "%s/overlay_%04d.png", out, i);
+      if (!check(gridlight_image_write(&overlay_view, path), "write overlay")) goto done;
+    }
   }
   ok = 1;
 
 done:
+  gridlight_renderer_destroy(renderer);
   gridlight_scan_destroy(scan);
   gridlight_session_destroy(session);
   gridlight_virtual_rig_destroy(vr);
@@ -111,5 +135,6 @@ done:
   free(pattern);
   free(reference);
   free(frame);
+  free(overlay);
   return ok ? 0 : 1;
 }

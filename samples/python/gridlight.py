@@ -13,6 +13,7 @@ _lib = ctypes.CDLL(_lib_path)
 
 PIXEL_GRAY8, PIXEL_BGR8, PIXEL_RGB8, PIXEL_RGBA8, PIXEL_YUYV = 1, 2, 3, 4, 5
 PROJECT_NOTHING, PROJECT_WHITE, PROJECT_PATTERN = 0, 1, 2
+SHAPE_AXES, SHAPE_CUBE, SHAPE_GRID = 1, 2, 3
 
 
 class GridlightError(RuntimeError):
@@ -93,6 +94,13 @@ _declare("gridlight_scan_destroy", None, _P)
 _declare("gridlight_session_track", ctypes.c_int32, _P, ctypes.POINTER(ImageView), ctypes.POINTER(FrameResult))
 _declare("gridlight_session_destroy", None, _P)
 _declare("gridlight_image_write", ctypes.c_int32, ctypes.POINTER(ImageView), ctypes.c_char_p)
+_declare("gridlight_renderer_create", ctypes.c_int32, ctypes.c_void_p, ctypes.POINTER(_P))
+_declare("gridlight_renderer_destroy", None, _P)
+_declare("gridlight_renderer_add_shape", ctypes.c_int32, _P, ctypes.c_int32, ctypes.c_double,
+         ctypes.POINTER(ctypes.c_double * 16), ctypes.POINTER(ctypes.c_int32))
+_declare("gridlight_renderer_set_occluder", ctypes.c_int32, _P, _P)
+_declare("gridlight_renderer_render", ctypes.c_int32, _P, ctypes.POINTER(Intrinsics), ctypes.POINTER(Pose),
+         ctypes.POINTER(ImageView), ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int32, ctypes.c_int32)
 
 
 def _call(name, *args):
@@ -202,6 +210,41 @@ class Session(_Handle):
         result = FrameResult()
         _call("gridlight_session_track", self.handle, ctypes.byref(frame.view(timestamp)), ctypes.byref(result))
         return result
+
+
+class RendererOptions(_Sized):
+    _fields_ = [("struct_size", ctypes.c_uint32), ("width", ctypes.c_int32), ("height", ctypes.c_int32),
+                ("msaa_samples", ctypes.c_int32), ("backend", ctypes.c_int32), ("distortion", ctypes.c_int32),
+                ("near_plane", ctypes.c_double), ("far_plane", ctypes.c_double)]
+
+    def __init__(self, **kwargs):
+        kwargs.setdefault("msaa_samples", -1)
+        super().__init__(**kwargs)
+
+
+class Renderer(_Handle):
+    _destroy = "gridlight_renderer_destroy"
+
+    def __init__(self, camera):
+        super().__init__()
+        self.camera = camera
+        options = RendererOptions(width=camera.width, height=camera.height)
+        _call("gridlight_renderer_create", ctypes.byref(options), ctypes.byref(self.handle))
+
+    def add_shape(self, shape, size, world_from_model):
+        matrix = (ctypes.c_double * 16)(*world_from_model)
+        object_id = ctypes.c_int32()
+        _call("gridlight_renderer_add_shape", self.handle, shape, size, ctypes.byref(matrix), ctypes.byref(object_id))
+        return object_id.value
+
+    def set_occluder(self, scan):
+        _call("gridlight_renderer_set_occluder", self.handle, scan.handle if scan else None)
+
+    def render(self, cam_from_world, background):
+        out = Frame(self.camera.width, self.camera.height)
+        _call("gridlight_renderer_render", self.handle, ctypes.byref(self.camera), ctypes.byref(cam_from_world),
+              ctypes.byref(background.view()), out.buffer, len(out.buffer), out.stride, PIXEL_BGR8)
+        return out
 
 
 def state_name(state):

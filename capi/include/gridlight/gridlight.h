@@ -234,6 +234,7 @@ GRIDLIGHT_API int32_t gridlight_session_load_map(gridlight_session* session, con
 #define GRIDLIGHT_REASON_HIGH_REPROJECTION_ERROR 7
 #define GRIDLIGHT_REASON_IMPLAUSIBLE_POSE 8
 #define GRIDLIGHT_REASON_FEW_INLIERS 9
+#define GRIDLIGHT_REASON_AMBIGUOUS_POSE 10 /* two poses explain the matches about equally well */
 
 /* One tracked frame. An output struct: set struct_size (GRIDLIGHT_FRAME_RESULT_INIT). */
 typedef struct gridlight_frame_result {
@@ -293,6 +294,59 @@ GRIDLIGHT_API int32_t gridlight_virtual_rig_render(gridlight_virtual_rig* virtua
 
 /* Writes an image view to a file (PNG, JPEG, ... by extension). */
 GRIDLIGHT_API int32_t gridlight_image_write(const gridlight_image_view* image, const char* path);
+
+
+/* ---- Renderer: virtual content over camera frames, offscreen OpenGL ---------------------- */
+
+typedef struct gridlight_renderer gridlight_renderer;
+
+#define GRIDLIGHT_GL_AUTO 0   /* EGL (surfaceless, then device), then OSMesa */
+#define GRIDLIGHT_GL_EGL 1
+#define GRIDLIGHT_GL_OSMESA 2
+
+#define GRIDLIGHT_DISTORTION_UNDISTORT_BACKGROUND 0 /* output is the ideal pinhole image */
+#define GRIDLIGHT_DISTORTION_DISTORT_CONTENT 1      /* output matches the raw camera frame */
+#define GRIDLIGHT_DISTORTION_IGNORE 2
+
+typedef struct gridlight_renderer_options {
+  uint32_t struct_size;
+  int32_t width;        /* output size; 0: 640x480 */
+  int32_t height;
+  int32_t msaa_samples; /* -1: default (4); 0 or 1: off */
+  int32_t backend;      /* GRIDLIGHT_GL_* */
+  int32_t distortion;   /* GRIDLIGHT_DISTORTION_* */
+  double near_plane;    /* scene units; 0: the default (1) */
+  double far_plane;     /* 0: the default (10000) */
+} gridlight_renderer_options;
+#define GRIDLIGHT_RENDERER_OPTIONS_INIT {sizeof(gridlight_renderer_options), 0, 0, -1, GRIDLIGHT_GL_AUTO, \
+                                         GRIDLIGHT_DISTORTION_UNDISTORT_BACKGROUND, 0.0, 0.0}
+
+/* Opens an OpenGL 3.3 core context with no display. Fails with GRIDLIGHT_ERROR_INVALID_STATE
+ * naming every backend tried when none works. */
+GRIDLIGHT_API int32_t gridlight_renderer_create(const gridlight_renderer_options* options, gridlight_renderer** out_renderer);
+GRIDLIGHT_API void gridlight_renderer_destroy(gridlight_renderer* renderer);
+
+#define GRIDLIGHT_SHAPE_AXES 1 /* x red, y green, z blue, `size` long */
+#define GRIDLIGHT_SHAPE_CUBE 2 /* `size` wide, centred on the model origin */
+#define GRIDLIGHT_SHAPE_GRID 3 /* `size` square on the model's z = 0 plane */
+
+/* Adds content; `world_from_model` is a row-major 4x4 affine matrix (NULL: identity). */
+GRIDLIGHT_API int32_t gridlight_renderer_add_model(gridlight_renderer* renderer, const char* path,
+                                                   const double world_from_model[16], int32_t* out_object_id);
+GRIDLIGHT_API int32_t gridlight_renderer_add_shape(gridlight_renderer* renderer, int32_t shape, double size,
+                                                   const double world_from_model[16], int32_t* out_object_id);
+GRIDLIGHT_API int32_t gridlight_renderer_set_transform(gridlight_renderer* renderer, int32_t object_id,
+                                                       const double world_from_model[16]);
+/* Hides content behind the scanned surface (NULL: no occluder). */
+GRIDLIGHT_API int32_t gridlight_renderer_set_occluder(gridlight_renderer* renderer, const gridlight_scan* scan);
+
+/* Draws the camera frame `background` (NULL: clear colour) seen by `camera` at `cam_from_world`
+ * with the content over it, and reads the result into `out` (renderer size, rows top-down,
+ * `out_stride_bytes` apart, `out_format` GRIDLIGHT_PIXEL_RGBA8, RGB8 or BGR8). */
+GRIDLIGHT_API int32_t gridlight_renderer_render(gridlight_renderer* renderer, const gridlight_intrinsics* camera,
+                                                const gridlight_pose* cam_from_world,
+                                                const gridlight_image_view* background, uint8_t* out,
+                                                size_t out_bytes, int32_t out_stride_bytes, int32_t out_format);
 
 #ifdef __cplusplus
 } /* extern "C" */
