@@ -6,7 +6,9 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <vector>
 
 #include "cli_util.hpp"
 #include "command_registry.hpp"
@@ -15,7 +17,12 @@
 #include "gridlight/core/stage_timer.hpp"
 #include "gridlight/sim/scene_file.hpp"
 #include "gridlight/sim/trajectory.hpp"
+#include "gridlight/geometry/rigid_transform.hpp"
+#include "gridlight/mesh/triangle_mesh.hpp"
+#include "gridlight/renderer/content.hpp"
+#include "gridlight/renderer/renderer.hpp"
 #include "gridlight/structured_light/pattern.hpp"
+#include "gridlight/tracking/session.hpp"
 
 namespace gridlight::cli {
 namespace {
@@ -55,7 +62,7 @@ int count_lit(const sim::GroundTruth& truth) {
 
 int run_demo(const DemoArgs& a) {
   StageTimings report;
-  StageTimer timer;
+  StageTimer timer, wall;
   const fs::path out(a.out);
   std::error_code ec;
   fs::create_directories(out / "sequence", ec);
@@ -108,34 +115,79 @@ int run_demo(const DemoArgs& a) {
   sim::OrbitOptions orbit;
   orbit.frames = a.frames;
   const auto trajectory = sim::orbit_trajectory(cv::Vec3d(centre), orbit);
+  // Scan: the pattern frame decoded and triangulated, the map built from the reference frame.
+  Session session(rig.rig, pattern);
+  timer.lap();
+  const ScanResult scan_result = session.scan(scan.image, reference.image);
+  report.add("scan (decode + triangulate + map)", timer.lap());
+  std::printf("scan: %s\n", scan_result.summary().c_str());
+  std::printf("map: %d reference keypoints anchored on the surface\n", session.map_stats().kept);
+  save_ply((out / "scan_mesh.ply").string(), scan_result.mesh);
+
+  // Overlay content: a cube before the scene and axes at its centre, hidden behind the scan.
+  RendererOptions render_options;
+  render_options.size = rig.rig.camera.image_size;
+  render_options.near_plane = 10.0;
+  render_options.far_plane = 10000.0;
+  Renderer renderer(render_options);
+  const cv::Vec3d c(centre);
+  cv::Matx44d world_from_cube = cv::Matx44d::eye(), world_from_axes = cv::Matx44d::eye();
+  for (int k = 0; k < 3; ++k) {
+    world_from_cube(k, 3) = c[k] + (k == 2 ? -90.0 : 0.0);
+    world_from_axes(k, 3) = c[k];
+  }
+  world_from_cube(0, 3) += 40.0;
+  renderer.add_object(make_cube(60.0), Material{}, world_from_cube);
+  renderer.add_object(make_axes(100.0), Material{}, world_from_axes);
+  renderer.set_occluder(scan_result.mesh);
+  timer.lap(report, "renderer setup (" + renderer.backend_name() + ")");
+
+  // The sequence: render, track, draw the overlay with the tracked pose.
   std::ofstream poses(out / "sequence" / "poses.csv");
-  poses << "frame,timestamp,rx,ry,rz,tx,ty,tz\n";
-  double render_ms = 0;
+  poses << "frame,timestamp,state,inliers,rms_px,rotation_error_deg,translation_error_mm,rx,ry,rz,tx,ty,tz\n";
+  double render_ms = 0, track_ms = 0, overlay_ms = 0;
+  int tracked = 0;
+  std::vector<double> rotation_errors;
   for (size_t i = 0; i < trajectory.size(); ++i) {
     StageTimer frame_timer;
     const sim::RenderedFrame f = vr.render(white, trajectory[i].cam_from_world, rig.rig.prj_from_cam, 100 + i);
+    render_ms += frame_timer.lap();
+    const FrameResult r = session.track(f.image);
+    track_ms += frame_timer.lap();
     char stem[32];
     std::snprintf(stem, sizeof(stem), "frame_%04zu", i);
     write_image((out / "sequence" / (std::string(stem) + ".png")).string(), f.image);
-    cv::imwrite((out / "sequence" / (std::string(stem) + "_depth.tiff")).string(), f.truth.depth);
-    const cv::Vec3d r = trajectory[i].cam_from_world.rodrigues();
-    const cv::Vec3d& t = trajectory[i].cam_from_world.t;
-    poses << i << ',' << trajectory[i].timestamp << ',' << r[0] << ',' << r[1] << ',' << r[2] << ',' << t[0] << ','
-          << t[1] << ',' << t[2] << '\n';
-    render_ms += frame_timer.lap();
+    poses << i << ',' << trajectory[i].timestamp << ',' << to_string(r.state) << ',' << r.inliers << ',' << r.rms_px;
+    if (r.cam_from_world) {
+      ++tracked;
+      const double rot = rotation_angle_between(r.cam_from_world->R, trajectory[i].cam_from_world.R) * 180.0 / CV_PI;
+      const double trans = cv::norm(r.cam_from_world->t - trajectory[i].cam_from_world.t);
+      rotation_errors.push_back(rot);
+      const cv::Vec3d rv = r.cam_from_world->rodrigues();
+      const cv::Vec3d& t = r.cam_from_world->t;
+      poses << ',' << rot << ',' << trans << ',' << rv[0] << ',' << rv[1] << ',' << rv[2] << ',' << t[0] << ',' << t[1] << ','
+            << t[2] << '\n';
+      renderer.render({rig.rig.camera, *r.cam_from_world, f.image});
+      write_image((out / "sequence" / ("overlay_" + std::string(stem + 6) + ".png")).string(), renderer.read_image());
+    } else {
+      poses << ",,,,,,,,\n";
+    }
+    overlay_ms += frame_timer.lap();
   }
-  report.add("render sequence (" + std::to_string(trajectory.size()) + " frames)", render_ms);
-  timer.lap();
-  std::printf("wrote %s: pattern, scan and reference frames with ground truth, %zu-frame sequence with poses\n",
-              a.out.c_str(), trajectory.size());
+  const double n_frames = static_cast<double>(trajectory.size());
+  report.add("render sequence, per frame (virtual rig)", render_ms / n_frames);
+  report.add("track, per frame (SURF + match + PnP)", track_ms / n_frames);
+  report.add("overlay + PNG writing, per frame", overlay_ms / n_frames);
+  std::sort(rotation_errors.begin(), rotation_errors.end());
+  std::printf("tracking: %d of %zu frames posed", tracked, trajectory.size());
+  if (!rotation_errors.empty()) std::printf(", median rotation error %.3f deg", rotation_errors[rotation_errors.size() / 2]);
+  std::printf(" (ground truth from the virtual rig)\n");
+  std::printf("wrote %s: pattern, scan and reference frames with ground truth, scan mesh, %zu-frame sequence with\n"
+              "      poses and overlays\n", a.out.c_str(), trajectory.size());
 
-  std::printf("scan (decode + triangulate): not built yet\n");
-  std::printf("tracking (SURF + PnP per frame): not built yet\n");
-  std::printf("overlay rendering: not built yet\n");
-
-  std::printf("\ntiming report\n");
+  std::printf("\ntiming report (one run; medians belong to the benchmarks)\n");
   for (const auto& s : report.stages) std::printf("  %-40s %9.1f ms\n", s.stage.c_str(), s.milliseconds);
-  std::printf("  %-40s %9.1f ms\n", "total", report.total());
+  std::printf("  %-40s %9.1f ms\n", "whole demo (wall clock)", wall.lap());
   return 0;
 }
 
