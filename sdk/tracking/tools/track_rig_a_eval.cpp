@@ -31,7 +31,7 @@ using namespace gridlight;
 
 namespace {
 
-double g_map_hessian = -1, g_frame_hessian = -1;
+double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_frame_cap = -1;
 
 SessionOptions eval_options() {
@@ -40,6 +40,8 @@ SessionOptions eval_options() {
   if (g_map_hessian > 0) o.map_features.hessian_threshold = g_map_hessian;
   if (g_frame_hessian > 0) o.frame_features.hessian_threshold = g_frame_hessian;
   if (g_frame_cap > 0) o.frame_features.max_keypoints = g_frame_cap;
+  if (g_ransac_px > 0) o.tracker.pose.ransac_threshold_px = g_ransac_px;
+  if (g_max_rms > 0) o.tracker.pose.max_rms_px = g_max_rms;
   return o;
 }
 
@@ -271,6 +273,8 @@ int main(int argc, char** argv) {
     else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
     else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());
     else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());
+    else if (a == "--ransac-px") g_ransac_px = std::atof(v.c_str());
+    else if (a == "--max-rms") g_max_rms = std::atof(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {

@@ -45,13 +45,13 @@ struct PoseEstimatorOptions {
   bool laplacian_sign_culling = true; // only match keypoints whose class_id agree (when both set)
   MinimalSolver solver = MinimalSolver::kAP3P;
   int ransac_iterations = 300;
-  double ransac_threshold_px = 3.0;
+  double ransac_threshold_px = 2.0;
   double ransac_confidence = 0.999;
   int min_matches = 12;               // fewer -> kTooFewMatches
   int min_inliers = 15;               // fewer ratio-test inliers (before guided matching) -> kTooFewInliers
   int good_inliers = 30;              // at least this many -> TRACKING, else LIMITED
   double min_inlier_ratio = 0.15;     // inliers / matches below this -> kLowInlierRatio
-  double max_rms_px = 1.5;            // inlier RMS above this -> kHighReprojectionError
+  double max_rms_px = 1.0;            // inlier RMS above this -> kHighReprojectionError
   // The inliers' bounding box must be at least this fraction of the image's shorter side in both
   // directions: a pose from a small patch is badly conditioned and is the usual false positive.
   double min_spread_fraction = 0.08;
