@@ -18,6 +18,8 @@ void KltOptions::check() const {
   if (pyramid_levels < 0 || pyramid_levels > 6) throw InvalidArgument("klt: pyramid_levels must be in [0, 6]");
   if (!(max_forward_backward_px > 0)) throw InvalidArgument("klt: max_forward_backward_px must be > 0");
   if (max_points < 8) throw InvalidArgument("klt: max_points must be >= 8");
+  if (!(threshold_px > 0)) throw InvalidArgument("klt: threshold_px must be > 0");
+  if (!(max_rms_px > 0)) throw InvalidArgument("klt: max_rms_px must be > 0");
 }
 
 void TrackerOptions::check() const {
@@ -172,9 +174,12 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   const double needed =
       options_.klt.min_inlier_fraction * std::min(detection_inliers_, options_.klt.max_points);
   if (r.matches < options_.pose.min_inliers || r.matches < needed) return std::nullopt;
-  const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, options_.pose.ransac_threshold_px);
+  PoseEstimatorOptions limits = options_.pose;
+  limits.ransac_threshold_px = options_.klt.threshold_px;
+  limits.max_rms_px = options_.klt.max_rms_px;
+  const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, limits.ransac_threshold_px);
   timer.lap(r.timings, "pnp");
-  if (verdict(refined, points, pixels, r.matches, grey.size(), options_.pose) != TrackingReason::kNone ||
+  if (verdict(refined, points, pixels, r.matches, grey.size(), limits) != TrackingReason::kNone ||
       refined.inliers.size() < needed) {
     return std::nullopt;  // not a failure of the frame: detect instead
   }

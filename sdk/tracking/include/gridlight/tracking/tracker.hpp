@@ -40,6 +40,11 @@ struct KltOptions {
   int pyramid_levels = 2;
   // At most this many inliers are followed (evenly subsampled): the pose needs tens, not hundreds.
   int max_points = 120;
+  // Inlier threshold and RMS limit of the KLT pose. Looser than a detection's: KLT starts from a
+  // verified pose and refines locally, so the aliased wrong-match poses the detection limits are
+  // there for cannot arise; the flow's own ~0.5 px error would otherwise force needless detections.
+  double threshold_px = 3.0;
+  double max_rms_px = 1.5;
   double max_forward_backward_px = 0.7;
   // Throws InvalidArgument naming the field.
   void check() const;
