@@ -115,7 +115,6 @@ class PoseEstimator {
     std::vector<int> map_index;
   };
   std::vector<Partition> partitions_;
-  bool partitioned_ = false;
 };
 
 // Pose refinement and the checks above, shared with the frame-to-frame tracker: refines
