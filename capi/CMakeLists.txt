@@ -17,7 +17,12 @@ target_include_directories(gridlight_capi
 target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light gridlight_tracking gridlight_renderer opencv_imgproc)
 target_link_libraries(gridlight_capi PRIVATE opencv_imgcodecs)
 target_compile_definitions(gridlight_capi PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
-target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map -Wl,--no-undefined)
+target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map)
+# Every symbol resolved at link time, except under sanitizers: clang puts their runtime in the
+# executable, not in shared libraries.
+if(NOT GRIDLIGHT_SANITIZE)
+  target_link_options(gridlight_capi PRIVATE -Wl,--no-undefined)
+endif()
 gridlight_set_warnings(gridlight_capi)
 # Debug info in the C ABI's own objects lets abidiff compare struct layouts, not just symbols.
 target_compile_options(gridlight_capi PRIVATE -g)

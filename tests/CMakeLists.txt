@@ -10,7 +10,9 @@ endif()
 
 # The C and Python samples, built against the installed library only.
 find_package(Python3 COMPONENTS Interpreter)
-if(TARGET gridlight_capi AND Python3_Interpreter_FOUND)
+# Not in sanitizer builds: the samples are plain apps, without the sanitizer runtime the library
+# then needs.
+if(TARGET gridlight_capi AND Python3_Interpreter_FOUND AND NOT GRIDLIGHT_SANITIZE)
   add_test(NAME samples_c_and_python_report_the_same_poses
            COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
                    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/samples -DPYTHON=${Python3_EXECUTABLE} -DFRAMES=3

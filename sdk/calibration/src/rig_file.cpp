@@ -36,6 +36,15 @@ class Reader {
   cv::Mat matrix(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
     const cv::FileNode n = node(parent, key, path);
     cv::Mat m;
+    // cv::FileStorage allocates rows x cols before reading the data: a file claiming a giant
+    // matrix must be refused before OpenCV tries (found by the rig-file fuzzer).
+    if (n.isMap()) {
+      const cv::FileNode rows = n["rows"], cols = n["cols"], data = n["data"];
+      if (!rows.isInt() || !cols.isInt() || !data.isSeq()) fail(path, "not a matrix (needs rows, cols and data)");
+      const int r = static_cast<int>(rows), c = static_cast<int>(cols);
+      if (r < 1 || c < 1 || r > 64 || c > 64) fail(path, "matrix size " + std::to_string(r) + "x" + std::to_string(c) + " is not plausible for a rig");
+      if (data.size() != static_cast<size_t>(r) * static_cast<size_t>(c)) fail(path, "matrix data has the wrong number of values");
+    }
     try {
       if (n.isSeq()) {
         std::vector<double> v;
@@ -85,11 +94,20 @@ class Reader {
     return v;
   }
 
+  // A whole number within int range (casting a huge double to int is undefined behaviour).
+  int integer(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
+    const double v = number(parent, key, path);
+    if (v != std::floor(v) || v < -1e9 || v > 1e9) fail(path, "expected a whole number of plausible size");
+    return static_cast<int>(v);
+  }
+
   cv::Size size_of(const cv::FileNode& parent, const std::string& key, const std::string& path) const {
     const cv::Mat m = matrix(parent, key, path);
     if (m.total() != 2) fail(path, "expected [width, height], got " + shape(m));
     const double w = m.at<double>(0), h = m.at<double>(1);
-    if (w < 1 || h < 1 || w != std::floor(w) || h != std::floor(h)) fail(path, "image size must be positive integers");
+    if (w < 1 || h < 1 || w > 1e6 || h > 1e6 || w != std::floor(w) || h != std::floor(h)) {
+      fail(path, "image size must be positive integers up to 1000000");
+    }
     return {static_cast<int>(w), static_cast<int>(h)};
   }
 
@@ -152,7 +170,7 @@ LoadedRig read_gridlight(const Reader& r, const RigLoadOptions& options) {
     const cv::FileNode d = r.node(root, device, device);
     const std::string p = std::string(device) + ".";
     CameraIntrinsics in;
-    in.image_size = {static_cast<int>(r.number(d, "width", p + "width")), static_cast<int>(r.number(d, "height", p + "height"))};
+    in.image_size = {r.integer(d, "width", p + "width"), r.integer(d, "height", p + "height")};
     if (in.image_size.width < 1 || in.image_size.height < 1) r.fail(p + "width", "image size must be positive");
     in.fx = r.number(d, "fx", p + "fx");
     in.fy = r.number(d, "fy", p + "fy");
@@ -186,8 +204,8 @@ LoadedRig read_procamcalib(const Reader& r, const RigLoadOptions& options, const
   std::string sizes = "sizes from options";
   if (!root["camW"].empty() && !root["prjW"].empty()) {
     // Our own ProCamCalib output carries the sizes; the original tool's files do not.
-    out.rig.camera.image_size = {static_cast<int>(r.number(root, "camW", "camW")), static_cast<int>(r.number(root, "camH", "camH"))};
-    out.rig.projector.image_size = {static_cast<int>(r.number(root, "prjW", "prjW")), static_cast<int>(r.number(root, "prjH", "prjH"))};
+    out.rig.camera.image_size = {r.integer(root, "camW", "camW"), r.integer(root, "camH", "camH")};
+    out.rig.projector.image_size = {r.integer(root, "prjW", "prjW"), r.integer(root, "prjH", "prjH")};
     sizes = "sizes from the file";
   } else if (options.camera_size.area() == 0 || options.projector_size.area() == 0) {
     const fs::path info = path.empty() ? fs::path() : fs::path(path).parent_path() / "calib-info.yml";
@@ -199,10 +217,10 @@ LoadedRig read_procamcalib(const Reader& r, const RigLoadOptions& options, const
       }
       if (!fsi.isOpened()) throw FileError(info.string(), "", "cannot be parsed");
       const Reader ri(fsi, info.string());
-      out.rig.camera.image_size = {static_cast<int>(ri.number(fsi.root(), "camW", "camW")),
-                                   static_cast<int>(ri.number(fsi.root(), "camH", "camH"))};
-      out.rig.projector.image_size = {static_cast<int>(ri.number(fsi.root(), "prjW", "prjW")),
-                                      static_cast<int>(ri.number(fsi.root(), "prjH", "prjH"))};
+      out.rig.camera.image_size = {ri.integer(fsi.root(), "camW", "camW"),
+                                   ri.integer(fsi.root(), "camH", "camH")};
+      out.rig.projector.image_size = {ri.integer(fsi.root(), "prjW", "prjW"),
+                                      ri.integer(fsi.root(), "prjH", "prjH")};
       sizes = "sizes from " + info.filename().string();
     } else {
       r.fail("", "ProCamCalib files carry no image sizes: pass them (e.g. --projector WxH) or put calib-info.yml beside it");
