@@ -90,10 +90,10 @@ if(GRIDLIGHT_FUZZ)
   endforeach()
   add_test(NAME fuzz_rig_file_loading_runs_clean
            COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
-                   sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
+                   sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
                    ${CMAKE_CURRENT_BINARY_DIR}/fuzz-rig $<TARGET_FILE:rig_file_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/rig)
   add_test(NAME fuzz_frame_ingestion_runs_clean
-           COMMAND sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
+           COMMAND sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
                    ${CMAKE_CURRENT_BINARY_DIR}/fuzz-frame $<TARGET_FILE:frame_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/frame)
   set_tests_properties(fuzz_rig_file_loading_runs_clean fuzz_frame_ingestion_runs_clean PROPERTIES
                        TIMEOUT 900 LABELS fuzz)
