@@ -36,14 +36,10 @@ GRIDLIGHT_API int32_t gridlight_virtual_rig_create(const gridlight_rig* rig, con
     const sim::LoadedScene scene = o.scene_path ? sim::load_scene(o.scene_path, data)
                                                 : sim::parse_scene(sim::default_scene_text(), "embedded default scene", data);
     capi::log(GRIDLIGHT_LOG_INFO, "virtual rig scene: " + scene.description);
-    sim::VirtualRigOptions vo;
-    vo.camera.supersampling = o.supersampling == 0 ? 2 : o.supersampling;
-    vo.camera.read_noise = o.read_noise < 0 ? 1.5f : o.read_noise;
-    vo.camera.shot_noise = 3.0f;
-    vo.camera.defocus_sigma_px = 0.6f;
-    vo.projector.defocus_sigma_px = 0.7f;
-    vo.ambient = 0.06f;
-    vo.seed = o.seed == 0 ? 1 : o.seed;
+    sim::VirtualRigOptions vo = sim::default_virtual_rig_options();
+    if (o.supersampling != 0) vo.camera.supersampling = o.supersampling;
+    if (o.read_noise >= 0) vo.camera.read_noise = o.read_noise;
+    if (o.seed != 0) vo.seed = o.seed;
     auto handle = std::make_unique<gridlight_virtual_rig>();
     handle->rig = std::make_unique<sim::VirtualRig>(rig->rig, scene.scene, vo);
     handle->pattern = render_pattern(make_pattern(rig->rig.projector.image_size));

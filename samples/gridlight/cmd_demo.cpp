@@ -73,14 +73,8 @@ int run_demo(const DemoArgs& a) {
                                                  : sim::load_scene(a.scene, a.data);
   std::printf("rig:   %s\n", rig.description.c_str());
   std::printf("scene: %s\n", scene.description.c_str());
-  sim::VirtualRigOptions options;
+  sim::VirtualRigOptions options = sim::default_virtual_rig_options();
   options.camera.supersampling = a.supersampling;
-  options.camera.defocus_sigma_px = 0.6f;
-  options.camera.read_noise = 1.5f;
-  options.camera.shot_noise = 3.0f;
-  options.camera.gamma = 1.0f;
-  options.projector.defocus_sigma_px = 0.7f;
-  options.ambient = 0.06f;
   const sim::VirtualRig vr(rig.rig, scene.scene, options);
   timer.lap(report, "setup (rig, scene, ray tables)");
 

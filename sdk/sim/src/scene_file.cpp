@@ -170,6 +170,18 @@ LoadedScene parse_scene(const std::string& text, const std::string& name, const 
 
 LoadedRig default_rig() { return parse_rig(default_rig_text(), "preset thesis-rig.yml"); }
 
+VirtualRigOptions default_virtual_rig_options() {
+  VirtualRigOptions o;
+  o.camera.supersampling = 2;
+  o.camera.defocus_sigma_px = 0.6f;
+  o.camera.read_noise = 1.5f;
+  o.camera.shot_noise = 3.0f;
+  o.camera.gamma = 1.0f;
+  o.projector.defocus_sigma_px = 0.7f;
+  o.ambient = 0.06f;
+  return o;
+}
+
 cv::Mat procedural_texture(int size, std::uint64_t seed) {
   cv::RNG rng(seed);
   cv::Mat tex(size, size, CV_8UC3);

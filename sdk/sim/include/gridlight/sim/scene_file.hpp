@@ -29,6 +29,9 @@ LoadedScene parse_scene(const std::string& text, const std::string& name, const 
 std::string default_rig_text();    // the thesis rig
 std::string default_scene_text();  // bunny on a textured backdrop, about 1 m away
 LoadedRig default_rig();
+// The sensor and light the demo, the C ABI and the samples render with: a slightly defocused,
+// noisy camera and projector, dim ambient light, 2x2 supersampling.
+VirtualRigOptions default_virtual_rig_options();
 
 // A seeded texture of random blobs and edges: corners for feature tracking without a photo.
 cv::Mat procedural_texture(int size, std::uint64_t seed);
