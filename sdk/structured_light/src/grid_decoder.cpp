@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 
+#include "decode_trace.hpp"
 #include "gridlight/core/error.hpp"
 #include "grid_topology.hpp"
 #include "stripe_colours.hpp"
@@ -69,29 +70,37 @@ cv::Mat to_bgr8(const cv::Mat& frame, const GridDecoderOptions& options) {
 
 }  // namespace
 
-ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) const {
+ScanResult GridDecoder::decode(const cv::Mat& frame, const cv::Mat& mask) const {
+  return detail::decode_traced(pattern_, options_, rig_, fundamental_, frame, mask, nullptr);
+}
+
+namespace detail {
+
+ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOptions& options,
+                         const std::optional<RigCalibration>& rig, const cv::Matx33d& fundamental,
+                         const cv::Mat& frame_in, const cv::Mat& mask, DecodeTrace* trace) {
   StageTimer timer;
   ScanResult result;
-  const cv::Mat frame = to_bgr8(frame_in, options_);
+  const cv::Mat frame = to_bgr8(frame_in, options);
   if (!mask.empty() && (mask.type() != CV_8UC1 || mask.size() != frame.size()))
     throw InvalidArgument("GridDecoder: mask must be CV_8UC1 of the frame's size");
-  if (frame.cols < options_.min_frame_side || frame.rows < options_.min_frame_side) {
+  if (frame.cols < options.min_frame_side || frame.rows < options.min_frame_side) {
     result.reason = "frame too small (" + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + ")";
     return result;
   }
 
   detail::RidgeImages vertical_ridges, horizontal_ridges;
-  detail::compute_ridges(frame, mask, options_.ridge_sigma_px, vertical_ridges, horizontal_ridges);
+  detail::compute_ridges(frame, mask, options.ridge_sigma_px, vertical_ridges, horizontal_ridges);
   timer.lap(result.timings, "ridges");
 
   detail::StripeDetectionParams sp;
-  sp.min_strength = options_.min_ridge_strength;
-  sp.relative_strength = options_.relative_ridge_strength;
-  sp.local_window = options_.local_window_px;
-  sp.anisotropy = options_.ridge_anisotropy;
-  sp.max_gap = options_.max_gap_px;
-  sp.link_tolerance = options_.link_tolerance_px;
-  sp.min_samples = options_.min_stripe_samples;
+  sp.min_strength = options.min_ridge_strength;
+  sp.relative_strength = options.relative_ridge_strength;
+  sp.local_window = options.local_window_px;
+  sp.anisotropy = options.ridge_anisotropy;
+  sp.max_gap = options.max_gap_px;
+  sp.link_tolerance = options.link_tolerance_px;
+  sp.min_samples = options.min_stripe_samples;
   int vertical_samples = 0, horizontal_samples = 0;
   std::vector<detail::StripeCurve> vcurves = detail::detect_stripes(vertical_ridges, sp, &vertical_samples);
   std::vector<detail::StripeCurve> hcurves = detail::detect_stripes(horizontal_ridges, sp, &horizontal_samples);
@@ -104,7 +113,7 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
   }
 
   const detail::GridTopology topo =
-      detail::build_topology(vcurves, hcurves, frame.size(), options_.fit_radius_px, options_.max_spacing_ratio);
+      detail::build_topology(vcurves, hcurves, frame.size(), options.fit_radius_px, options.max_spacing_ratio);
   result.counts.candidates = static_cast<int>(topo.crossings.size());
   timer.lap(result.timings, "crossings");
   if (topo.crossings.empty()) {
@@ -112,16 +121,16 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     return result;
   }
 
-  const std::vector<float> vcentres = detail::classify_curve_colours(vcurves, pattern_, true);
-  const std::vector<float> hcentres = detail::classify_curve_colours(hcurves, pattern_, false);
+  const std::vector<float> vcentres = detail::classify_curve_colours(vcurves, pattern, true);
+  const std::vector<float> hcentres = detail::classify_curve_colours(hcurves, pattern, false);
   timer.lap(result.timings, "colours");
 
-  std::vector<int> expected_cols(pattern_.visible_cols), expected_rows(pattern_.visible_rows);
-  for (int i = 0; i < pattern_.visible_cols; ++i) expected_cols[i] = pattern_.vertical_label(i);
-  for (int j = 0; j < pattern_.visible_rows; ++j) expected_rows[j] = pattern_.horizontal_label(j);
+  std::vector<int> expected_cols(pattern.visible_cols), expected_rows(pattern.visible_rows);
+  for (int i = 0; i < pattern.visible_cols; ++i) expected_cols[i] = pattern.vertical_label(i);
+  for (int j = 0; j < pattern.visible_rows; ++j) expected_rows[j] = pattern.horizontal_label(j);
   detail::IndexingParams ip;
-  ip.min_matches = options_.min_code_matches;
-  ip.min_agreement = options_.min_code_agreement;
+  ip.min_matches = options.min_code_matches;
+  ip.min_agreement = options.min_code_agreement;
   std::vector<detail::CurveIndex> col_of = detail::index_curves(vcurves, topo.vertical_links, expected_cols, ip);
   std::vector<detail::CurveIndex> row_of = detail::index_curves(hcurves, topo.horizontal_links, expected_rows, ip);
 
@@ -134,9 +143,9 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     int n = 0;
     for (size_t c = 0; c < curves.size(); ++c)
       if (indices[c].index >= 0) decoded[c] = expected[indices[c].index], ++n;
-    if (n < options_.min_code_matches) return;
+    if (n < options.min_code_matches) return;
     const std::vector<float> learnt = detail::learn_centres(curves, decoded, vertical, centres);
-    detail::classify_curve_colours(curves, pattern_, vertical, &learnt);
+    detail::classify_curve_colours(curves, pattern, vertical, &learnt);
     indices = detail::index_curves(curves, links, expected, ip);
   };
   refine(vcurves, topo.vertical_links, expected_cols, vcentres, true, col_of);
@@ -144,14 +153,25 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
 
   // Nodes; a (col, row) claimed by two crossings is ambiguous and dropped.
   std::vector<GridNode> nodes;
+  std::vector<int> node_candidate;  // crossing each node came from (for the trace)
   std::set<std::pair<int, int>> three_armed_keys;
   int undecoded = 0;
-  for (const detail::Crossing& cr : topo.crossings) {
+  if (trace) trace->candidates.assign(topo.crossings.size(), {});
+  for (size_t k = 0; k < topo.crossings.size(); ++k) {
+    const detail::Crossing& cr = topo.crossings[k];
     const detail::CurveIndex& ci = col_of[cr.v];
     const detail::CurveIndex& ri = row_of[cr.h];
+    if (trace) {
+      CandidateTrace& t = trace->candidates[k];
+      t.pos = cr.pos, t.col = ci.index, t.row = ri.index, t.four_arms = cr.four_arms;
+      t.fate = ci.index < 0 && ri.index < 0 ? CandidateFate::kNoBoth
+               : ci.index < 0               ? CandidateFate::kNoColumn
+               : ri.index < 0               ? CandidateFate::kNoRow
+                                            : CandidateFate::kThreeArmed;
+    }
     // Three-armed crossings: dropped without a rig; with one they must pass a stricter epipolar
     // test below (a genuine node at a surface border passes it, a chance pairing rarely does).
-    if (ci.index < 0 || ri.index < 0 || (options_.require_four_arms && !cr.four_arms && !rig_)) {
+    if (ci.index < 0 || ri.index < 0 || (options.require_four_arms && !cr.four_arms && !rig)) {
       ++undecoded;
       continue;
     }
@@ -159,55 +179,69 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
     node.cam_px = cr.pos;
     node.col = ci.index;
     node.row = ri.index;
-    node.prj_px = pattern_.projector_pixel(node.col, node.row);
+    node.prj_px = pattern.projector_pixel(node.col, node.row);
     node.confidence = std::min(ci.confidence, ri.confidence);
     node.amended = ci.amended || ri.amended;
-    if (options_.require_four_arms && !cr.four_arms) {
+    if (options.require_four_arms && !cr.four_arms) {
       node.confidence *= 0.5;
       three_armed_keys.insert({node.row, node.col});
     }
     nodes.push_back(node);
+    node_candidate.push_back(static_cast<int>(k));
   }
   // Two claims of one (col, row) within a couple of pixels are the same crossing seen through two
   // overlapping pieces of a stripe: merged. Claims far apart contradict each other: dropped.
   int duplicates = 0;
   std::vector<GridNode> unique;
-  std::map<std::pair<int, int>, std::vector<const GridNode*>> groups;
-  for (const GridNode& node : nodes) groups[{node.row, node.col}].push_back(&node);
+  std::vector<std::vector<int>> unique_candidates;
+  std::map<std::pair<int, int>, std::vector<int>> groups;
+  for (size_t k = 0; k < nodes.size(); ++k) groups[{nodes[k].row, nodes[k].col}].push_back(static_cast<int>(k));
+  auto set_fate = [&](int node, CandidateFate fate) {
+    if (trace) trace->candidates[node_candidate[node]].fate = fate;
+  };
   for (auto& [key, group] : groups) {
+    std::vector<int> sources;
+    for (int k : group) sources.push_back(node_candidate[k]), set_fate(k, CandidateFate::kKept);
     if (group.size() == 1) {
-      unique.push_back(*group.front());
+      unique.push_back(nodes[group.front()]);
+      unique_candidates.push_back(sources);
       continue;
     }
     cv::Point2d mean(0, 0);
-    for (const GridNode* n : group) mean += n->cam_px;
+    for (int k : group) mean += nodes[k].cam_px;
     mean *= 1.0 / group.size();
     bool close = true;
-    for (const GridNode* n : group) close &= cv::norm(n->cam_px - mean) <= 2.0;
+    for (int k : group) close &= cv::norm(nodes[k].cam_px - mean) <= 2.0;
     if (!close) {
       duplicates += static_cast<int>(group.size());
+      for (int k : group) set_fate(k, CandidateFate::kDuplicate);
       continue;
     }
-    GridNode merged = *group.front();
+    GridNode merged = nodes[group.front()];
     merged.cam_px = mean;
-    for (const GridNode* n : group) merged.confidence = std::max(merged.confidence, n->confidence);
+    for (int k : group) merged.confidence = std::max(merged.confidence, nodes[k].confidence);
     unique.push_back(merged);
+    unique_candidates.push_back(sources);
   }
   timer.lap(result.timings, "code");
 
   int rejected_epipolar = 0;
-  if (rig_) {
+  if (rig) {
     std::vector<cv::Point2d> cam, prj;
     for (const GridNode& n : unique) cam.push_back(n.cam_px), prj.push_back(n.prj_px);
-    const std::vector<cv::Point2d> cam_u = undistort_pixels(rig_->camera, cam);
-    const std::vector<cv::Point2d> prj_u = undistort_pixels(rig_->projector, prj);
+    const std::vector<cv::Point2d> cam_u = undistort_pixels(rig->camera, cam);
+    const std::vector<cv::Point2d> prj_u = undistort_pixels(rig->projector, prj);
     std::vector<GridNode> kept;
     for (size_t k = 0; k < unique.size(); ++k) {
-      unique[k].epipolar_px = epipolar_distance(fundamental_, cam_u[k], prj_u[k]);
+      unique[k].epipolar_px = epipolar_distance(fundamental, cam_u[k], prj_u[k]);
       const bool three_armed = three_armed_keys.count({unique[k].row, unique[k].col}) > 0;
-      const double limit = three_armed ? options_.three_arm_max_epipolar_px : options_.max_epipolar_px;
+      const double limit = three_armed ? options.three_arm_max_epipolar_px : options.max_epipolar_px;
+      if (trace)
+        for (int c : unique_candidates[k]) trace->candidates[c].epipolar_px = unique[k].epipolar_px;
       if (unique[k].epipolar_px > limit) {
         ++rejected_epipolar;
+        if (trace)
+          for (int c : unique_candidates[k]) trace->candidates[c].fate = CandidateFate::kEpipolar;
         continue;
       }
       kept.push_back(unique[k]);
@@ -227,5 +261,7 @@ ScanResult GridDecoder::decode(const cv::Mat& frame_in, const cv::Mat& mask) con
   if (result.nodes.empty()) result.reason = "no grid node could be decoded (pattern absent, unreadable or not this pattern)";
   return result;
 }
+
+}  // namespace detail
 
 }  // namespace gridlight

@@ -1,0 +1,109 @@
+#pragma once
+// The synthetic scenes of issue 3, shared by gridlight_sl_synthetic, gridlight_sl_diagnose and
+// the tests: the realistic sensor settings and the sweep of random scenes (a sphere, a box or a
+// cylinder at a random pose before a tilted backdrop, random albedos, ambient light and noise).
+
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "gridlight/sim/scene_file.hpp"
+#include "gridlight/sim/virtual_rig.hpp"
+
+namespace gridlight::synthetic {
+
+inline sim::VirtualRigOptions realistic(std::uint64_t seed) {
+  sim::VirtualRigOptions o;
+  o.camera.supersampling = 2;
+  o.camera.defocus_sigma_px = 0.6f;
+  o.camera.read_noise = 1.5f;
+  o.camera.shot_noise = 3.0f;
+  o.projector.defocus_sigma_px = 0.7f;
+  o.ambient = 0.06f;
+  o.seed = seed;
+  return o;
+}
+
+struct SweepScene {
+  std::string name;
+  sim::Scene scene;
+  sim::VirtualRigOptions options;
+};
+
+// The first `count` scenes of the sweep (deterministic: seeded with 2026).
+inline std::vector<SweepScene> sweep_scenes(int count) {
+  std::mt19937_64 rng(2026);
+  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  std::vector<SweepScene> out;
+  for (int k = 0; k < count; ++k) {
+    SweepScene sw;
+    sim::SceneObject back;
+    back.name = "backdrop";
+    back.mesh = sim::make_plane(900, 700, 8, 8);
+    back.world_from_object = RigidTransform::from_rodrigues({uni(-0.3, 0.3), uni(-0.3, 0.3), 0}, {0, 0, uni(1050, 1300)});
+    const float a = static_cast<float>(uni(0.3, 0.95));
+    back.albedo = {a * static_cast<float>(uni(0.8, 1.0)), a * static_cast<float>(uni(0.8, 1.0)), a};
+    sw.scene.objects.push_back(back);
+    sim::SceneObject obj;
+    obj.name = "object";
+    const int shape = k % 3;
+    obj.mesh = shape == 0 ? sim::make_sphere(static_cast<float>(uni(60, 120)))
+               : shape == 1 ? sim::make_box(static_cast<float>(uni(80, 180)), static_cast<float>(uni(80, 180)),
+                                            static_cast<float>(uni(80, 180)))
+                            : sim::make_cylinder(static_cast<float>(uni(50, 100)), static_cast<float>(uni(150, 250)));
+    obj.world_from_object = RigidTransform::from_rodrigues({uni(-0.6, 0.6), uni(-0.6, 0.6), uni(-0.6, 0.6)},
+                                                           {uni(-60, 60), uni(40, 160), uni(850, 1050)});
+    const float b = static_cast<float>(uni(0.4, 0.95));
+    obj.albedo = {b, b * static_cast<float>(uni(0.85, 1.0)), b * static_cast<float>(uni(0.85, 1.0))};
+    sw.scene.objects.push_back(obj);
+    sw.options = realistic(100 + k);
+    sw.options.ambient = static_cast<float>(uni(0.0, 0.15));
+    sw.options.camera.read_noise = static_cast<float>(uni(0.5, 3.0));
+    sw.options.camera.shot_noise = static_cast<float>(uni(1.0, 5.0));
+    sw.options.camera.defocus_sigma_px = static_cast<float>(uni(0.3, 0.9));
+    sw.options.projector.brightness = static_cast<float>(uni(0.7, 1.0));
+    char name[64];
+    std::snprintf(name, sizeof(name), "sweep %02d (%s)", k, shape == 0 ? "sphere" : shape == 1 ? "box" : "cylinder");
+    sw.name = name;
+    out.push_back(std::move(sw));
+  }
+  return out;
+}
+
+// The tracking issue's scene (sdk/tracking/testing/synthetic_sequences.cpp, restated here so the
+// scanner is tested on it without depending on the tracking module): the Lee Perry-Smith textured
+// head ~0.95 m from the thesis camera before the textured Oxford graf plane at 1.15 m, the pattern
+// shot with the room light nearly off (ambient 0.02), light sensor noise.
+inline SweepScene head_scene(const std::string& data_dir, int supersampling = 2) {
+  static const char* const kText = R"(%YAML:1.0
+---
+objects:
+  - name: backdrop
+    shape: plane
+    size: [ 900., 720. ]
+    cells: [ 8, 8 ]
+    rvec: [ 0., 0., 0. ]
+    t: [ 0., 0., 1150. ]
+    texture: oxford/graf/img1.ppm
+    albedo: [ 0.7, 0.7, 0.7 ]
+  - name: head
+    mesh: meshes/lee_perry_smith_head/LeePerrySmith.obj
+    scale: 30.
+    rvec: [ 3.14159265, 0., 0. ]
+    t: [ 0., 0., 950. ]
+    texture: meshes/lee_perry_smith_head/Map-COL.jpg
+    albedo: [ 0.8, 0.8, 0.8 ]
+)";
+  SweepScene h;
+  h.name = "textured head";
+  h.scene = sim::parse_scene(kText, "textured head scene", data_dir).scene;
+  h.options = sim::VirtualRigOptions{};
+  h.options.ambient = 0.02f;
+  h.options.camera.read_noise = 1.0f;
+  h.options.camera.shot_noise = 2.0f;
+  h.options.camera.supersampling = supersampling;
+  return h;
+}
+
+}  // namespace gridlight::synthetic
