@@ -57,6 +57,30 @@ inline int direction_bin(float y, float x) {
   return bin < kBins ? bin : kBins - 1;
 }
 
+#if defined(__SSE2__)
+// direction_bin for four vectors at once, with the same operations in the same order, so that the
+// bins (and hence the angles) do not depend on which path a sample took.
+inline __m128i direction_bins4(__m128 y, __m128 x) {
+  const __m128 sign = _mm_set1_ps(-0.f);
+  const __m128 ax = _mm_andnot_ps(sign, x), ay = _mm_andnot_ps(sign, y);
+  const __m128 hi = _mm_max_ps(ax, ay), lo = _mm_min_ps(ax, ay);
+  const __m128 a = _mm_div_ps(lo, _mm_max_ps(hi, _mm_set1_ps(1e-30f)));
+  const __m128 a2 = _mm_mul_ps(a, a);
+  __m128 r = _mm_add_ps(_mm_mul_ps(_mm_set1_ps(-0.0464964749f), a2), _mm_set1_ps(0.15931422f));
+  r = _mm_sub_ps(_mm_mul_ps(r, a2), _mm_set1_ps(0.327622764f));
+  r = _mm_add_ps(_mm_mul_ps(_mm_mul_ps(r, a2), a), a);
+  auto select = [](__m128 mask, __m128 yes, __m128 no) {
+    return _mm_or_ps(_mm_and_ps(mask, yes), _mm_andnot_ps(mask, no));
+  };
+  r = select(_mm_cmpgt_ps(ay, ax), _mm_sub_ps(_mm_set1_ps(1.57079637f), r), r);
+  r = select(_mm_cmplt_ps(x, _mm_setzero_ps()), _mm_sub_ps(_mm_set1_ps(3.14159274f), r), r);
+  r = select(_mm_cmplt_ps(y, _mm_setzero_ps()), _mm_sub_ps(_mm_set1_ps(6.28318548f), r), r);
+  const __m128i bin = _mm_cvttps_epi32(_mm_mul_ps(r, _mm_set1_ps(57.2957795f / kBinDegrees)));
+  const __m128i in_range = _mm_cmplt_epi32(bin, _mm_set1_epi32(kBins));
+  return _mm_or_si128(_mm_and_si128(in_range, bin), _mm_andnot_si128(in_range, _mm_set1_epi32(kBins - 1)));
+}
+#endif
+
 template <bool CheckBounds>
 float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
   const Disc& d = disc();
@@ -66,43 +90,65 @@ float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
   const float cx = kp.pt.x - corner, cy = kp.pt.y - corner;
   const int max_x = ii.width - w, max_y = ii.height - w;
   alignas(16) float gx[kMaxSamples], gy[kMaxSamples];
-  int k = 0;
-#if defined(__SSE2__)
-  // Inside the image (no checks needed), four samples at a time.
-  if (!CheckBounds) {
-    const __m128 vs = _mm_set1_ps(s), vcx = _mm_set1_ps(cx), vcy = _mm_set1_ps(cy);
-    for (; k + 4 <= d.count; k += 4) {
-      const __m128 px = _mm_add_ps(vcx, _mm_mul_ps(_mm_load_ps(d.i + k), vs));
-      const __m128 py = _mm_add_ps(vcy, _mm_mul_ps(_mm_load_ps(d.j + k), vs));
-      const Shift4 s4 = shift4_of(px, py);
-      __m128 qx[4], qy[4];
-      for (int j = 0; j < 4; ++j) haar_quads(ii, s4.x0[j], s4.y0[j], w, qx[j], qy[j]);
-      const __m128 weight = _mm_load_ps(d.weight + k);
-      _mm_store_ps(gx + k, _mm_mul_ps(weight, blend4(s4, qx[0], qx[1], qx[2], qx[3])));
-      _mm_store_ps(gy + k, _mm_mul_ps(weight, blend4(s4, qy[0], qy[1], qy[2], qy[3])));
-    }
-  }
-#endif
-  for (; k < d.count; ++k) {
+  alignas(16) int bins[kMaxSamples];
+  auto one_sample = [&](int k) {
     const float px = cx + d.i[k] * s, py = cy + d.j[k] * s;
     const int x0 = cvFloor(px), y0 = cvFloor(py);
     // Wavelets that leave the image would respond to the border, not to the content: they count
     // nothing (a zero vector adds nothing to any window).
     if (CheckBounds && (x0 < 0 || y0 < 0 || x0 >= max_x || y0 >= max_y)) {
       gx[k] = gy[k] = 0.f;
-      continue;
+      return;
     }
     float dx, dy;
     haar_pair_subpixel(ii, shift_of(px, py, x0, y0), w, dx, dy);
     gx[k] = d.weight[k] * dx;
     gy[k] = d.weight[k] * dy;
+  };
+  int k = 0;
+#if defined(__SSE2__)
+  // Four samples at a time; near the border, a group with a wavelet outside the image takes the
+  // checked scalar path (same arithmetic, so the same result for the samples inside).
+  const __m128 vs = _mm_set1_ps(s), vcx = _mm_set1_ps(cx), vcy = _mm_set1_ps(cy);
+  const __m128 limit_x = _mm_set1_ps(static_cast<float>(max_x)), limit_y = _mm_set1_ps(static_cast<float>(max_y));
+  for (; k + 4 <= d.count; k += 4) {
+    const __m128 px = _mm_add_ps(vcx, _mm_mul_ps(_mm_load_ps(d.i + k), vs));
+    const __m128 py = _mm_add_ps(vcy, _mm_mul_ps(_mm_load_ps(d.j + k), vs));
+    if (CheckBounds) {
+      const __m128 zero = _mm_setzero_ps();
+      const __m128 inside = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(px, zero), _mm_cmpge_ps(py, zero)),
+                                       _mm_and_ps(_mm_cmplt_ps(px, limit_x), _mm_cmplt_ps(py, limit_y)));
+      if (_mm_movemask_ps(inside) != 0xF) {
+        for (int j = k; j < k + 4; ++j) one_sample(j);
+        _mm_store_si128(reinterpret_cast<__m128i*>(bins + k), direction_bins4(_mm_load_ps(gy + k), _mm_load_ps(gx + k)));
+        continue;
+      }
+    }
+    const Shift4 s4 = shift4_of(px, py);
+    __m128 qx[4], qy[4];
+    for (int j = 0; j < 4; ++j) haar_quads(ii, s4.x0[j], s4.y0[j], w, qx[j], qy[j]);
+    const __m128 weight = _mm_load_ps(d.weight + k);
+    const __m128 vx = _mm_mul_ps(weight, blend4(s4, qx[0], qx[1], qx[2], qx[3]));
+    const __m128 vy = _mm_mul_ps(weight, blend4(s4, qy[0], qy[1], qy[2], qy[3]));
+    _mm_store_ps(gx + k, vx);
+    _mm_store_ps(gy + k, vy);
+    _mm_store_si128(reinterpret_cast<__m128i*>(bins + k), direction_bins4(vy, vx));
   }
-  int bins[kMaxSamples];
-  for (int k = 0; k < d.count; ++k) bins[k] = direction_bin(gy[k], gx[k]);
-  std::array<float, kBins> sum_x{}, sum_y{};
+#endif
+  for (; k < d.count; ++k) {
+    one_sample(k);
+    bins[k] = direction_bin(gy[k], gx[k]);
+  }
+  // The histogram is padded with a copy of its first window so that the running window below
+  // needs no wrap-around index.
+  std::array<float, kBins + kWindowBins> sum_x{}, sum_y{};
   for (int k = 0; k < d.count; ++k) {
     sum_x[bins[k]] += gx[k];
     sum_y[bins[k]] += gy[k];
+  }
+  for (int b = 0; b < kWindowBins; ++b) {
+    sum_x[kBins + b] = sum_x[b];
+    sum_y[kBins + b] = sum_y[b];
   }
   // Sliding window as a running sum over the circular histogram.
   float wx = 0.f, wy = 0.f;
@@ -118,9 +164,8 @@ float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
       best_x = wx;
       best_y = wy;
     }
-    const int leaving = start, entering = (start + kWindowBins) % kBins;
-    wx += sum_x[entering] - sum_x[leaving];
-    wy += sum_y[entering] - sum_y[leaving];
+    wx += sum_x[start + kWindowBins] - sum_x[start];
+    wy += sum_y[start + kWindowBins] - sum_y[start];
   }
   if (!(best > 0.f)) return 0.f;
   float angle = static_cast<float>(std::atan2(best_y, best_x) * (180.0 / CV_PI));
