@@ -34,37 +34,6 @@ const WeightTable& weights() {
   return table;
 }
 
-// Adds one row of 20 wavelet responses (du, dv) to the sums of the 4 sub-regions it crosses:
-// (sum du, sum dv, sum |du|, sum |dv|), or for the extended descriptor the sums of du and |du| split
-// by the sign of dv and those of dv and |dv| split by the sign of du.
-template <bool Extended>
-void accumulate_row(const float* du, const float* dv, float* sums) {
-  constexpr int kValues = Extended ? 8 : 4;
-  for (int r = 0; r < kRegions; ++r) {
-    float acc[kValues] = {};
-    for (int k = r * kPerRegion; k < (r + 1) * kPerRegion; ++k) {
-      const float u = du[k], v = dv[k], au = std::abs(u), av = std::abs(v);
-      if constexpr (!Extended) {
-        acc[0] += u;
-        acc[1] += v;
-        acc[2] += au;
-        acc[3] += av;
-      } else {
-        const bool v_negative = v < 0.f, u_negative = u < 0.f;
-        acc[0] += v_negative ? u : 0.f;
-        acc[1] += v_negative ? au : 0.f;
-        acc[2] += v_negative ? 0.f : u;
-        acc[3] += v_negative ? 0.f : au;
-        acc[4] += u_negative ? v : 0.f;
-        acc[5] += u_negative ? av : 0.f;
-        acc[6] += u_negative ? 0.f : v;
-        acc[7] += u_negative ? 0.f : av;
-      }
-    }
-    for (int i = 0; i < kValues; ++i) sums[r * kValues + i] += acc[i];
-  }
-}
-
 // The window is first resampled into a (20 + 1) x (20 + 1) patch on the keypoint's frame: cell
 // (k, m) is the sum of the image over a box of side ~s centred at frame point ((k - 10) s,
 // (m - 10) s), taken at sub-pixel position (bilinear in the integral image, i.e. the exact area
@@ -79,49 +48,72 @@ struct Patch {
   float value[kPatch * kPatch];
 };
 
-template <bool CheckBounds>
-void sample_patch(const IntegralImage& ii, const BoxImages& boxes, const cv::KeyPoint& kp, float s, float c, float sn,
-                  Patch& patch) {
-  const int b = patch_box_side(s);
-  const float* box_image = b <= BoxImages::kMaxSide && !boxes.image[b].empty() ? boxes.image[b].data() : nullptr;
-  const std::ptrdiff_t box_stride = boxes.width;
+// FromBoxes: read the cells from the prepared box image of side b (box_image), otherwise from the
+// integral image; a template parameter so that the inner loops carry no choice.
+template <bool CheckBounds, bool FromBoxes>
+void sample_patch_from(const IntegralImage& ii, const float* box_image, std::ptrdiff_t box_stride, int b,
+                       const cv::KeyPoint& kp, float s, float c, float sn, Patch& patch) {
   const float corner = 0.5f * static_cast<float>(b - 1);
   const float ux = c * s, uy = sn * s, vx = -sn * s, vy = c * s;
   const float x_first = kp.pt.x - corner - 10.f * (ux + vx);
   const float y_first = kp.pt.y - corner - 10.f * (uy + vy);
   const int max_x = ii.width - b - 1, max_y = ii.height - b - 1;
+  auto one_cell = [&](float px, float py) {
+    const int x0 = cvFloor(px), y0 = cvFloor(py);
+    if (CheckBounds && (x0 < 0 || y0 < 0 || x0 > max_x || y0 > max_y)) return std::numeric_limits<float>::quiet_NaN();
+    const Shift shift = shift_of(px, py, x0, y0);
+    if constexpr (FromBoxes)
+      return box_sum_subpixel(box_image, box_stride, shift);
+    else
+      return box_sum_subpixel(ii, shift, b);
+  };
   for (int m = 0; m < kPatch; ++m) {
     const float row_x = x_first + static_cast<float>(m) * vx;
     const float row_y = y_first + static_cast<float>(m) * vy;
     float* out = patch.value + m * kPatch;
     int k = 0;
 #if defined(__SSE2__)
-    // Inside the image (no checks needed), four cells at a time.
-    if (!CheckBounds) {
-      const __m128 lanes = _mm_setr_ps(0.f, 1.f, 2.f, 3.f);
-      for (; k + 4 <= kPatch; k += 4) {
-        const __m128 kk = _mm_add_ps(_mm_set1_ps(static_cast<float>(k)), lanes);
-        const __m128 px = _mm_add_ps(_mm_set1_ps(row_x), _mm_mul_ps(kk, _mm_set1_ps(ux)));
-        const __m128 py = _mm_add_ps(_mm_set1_ps(row_y), _mm_mul_ps(kk, _mm_set1_ps(uy)));
-        const Shift4 s4 = shift4_of(px, py);
-        __m128 q[4];
-        for (int j = 0; j < 4; ++j)
-          q[j] = box_image ? box_quad(box_image, box_stride, s4.x0[j], s4.y0[j]) : box_quad(ii, s4.x0[j], s4.y0[j], b);
-        _mm_storeu_ps(out + k, blend4(s4, q[0], q[1], q[2], q[3]));
+    // Four cells at a time; near the border, a group with a cell outside the image takes the
+    // checked scalar path (same arithmetic, so the same values for the cells inside).
+    const __m128 lanes = _mm_setr_ps(0.f, 1.f, 2.f, 3.f);
+    const __m128 limit_x = _mm_set1_ps(static_cast<float>(max_x + 1)), limit_y = _mm_set1_ps(static_cast<float>(max_y + 1));
+    for (; k + 4 <= kPatch; k += 4) {
+      const __m128 kk = _mm_add_ps(_mm_set1_ps(static_cast<float>(k)), lanes);
+      const __m128 px = _mm_add_ps(_mm_set1_ps(row_x), _mm_mul_ps(kk, _mm_set1_ps(ux)));
+      const __m128 py = _mm_add_ps(_mm_set1_ps(row_y), _mm_mul_ps(kk, _mm_set1_ps(uy)));
+      if (CheckBounds) {
+        const __m128 zero = _mm_setzero_ps();
+        const __m128 inside = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(px, zero), _mm_cmpge_ps(py, zero)),
+                                         _mm_and_ps(_mm_cmplt_ps(px, limit_x), _mm_cmplt_ps(py, limit_y)));
+        if (_mm_movemask_ps(inside) != 0xF) {
+          for (int j = k; j < k + 4; ++j)
+            out[j] = one_cell(row_x + static_cast<float>(j) * ux, row_y + static_cast<float>(j) * uy);
+          continue;
+        }
       }
+      const Shift4 s4 = shift4_of(px, py);
+      __m128 q[4];
+      for (int j = 0; j < 4; ++j) {
+        if constexpr (FromBoxes)
+          q[j] = box_quad(box_image, box_stride, s4.x0[j], s4.y0[j]);
+        else
+          q[j] = box_quad(ii, s4.x0[j], s4.y0[j], b);
+      }
+      _mm_storeu_ps(out + k, blend4(s4, q[0], q[1], q[2], q[3]));
     }
 #endif
-    for (; k < kPatch; ++k) {
-      const float px = row_x + static_cast<float>(k) * ux, py = row_y + static_cast<float>(k) * uy;
-      const int x0 = cvFloor(px), y0 = cvFloor(py);
-      if (CheckBounds && (x0 < 0 || y0 < 0 || x0 > max_x || y0 > max_y)) {
-        out[k] = std::numeric_limits<float>::quiet_NaN();
-        continue;
-      }
-      const Shift shift = shift_of(px, py, x0, y0);
-      out[k] = box_image ? box_sum_subpixel(box_image, box_stride, shift) : box_sum_subpixel(ii, shift, b);
-    }
+    for (; k < kPatch; ++k) out[k] = one_cell(row_x + static_cast<float>(k) * ux, row_y + static_cast<float>(k) * uy);
   }
+}
+
+template <bool CheckBounds>
+void sample_patch(const IntegralImage& ii, const BoxImages& boxes, const cv::KeyPoint& kp, float s, float c, float sn,
+                  Patch& patch) {
+  const int b = patch_box_side(s);
+  if (b <= BoxImages::kMaxSide && !boxes.image[b].empty())
+    sample_patch_from<CheckBounds, true>(ii, boxes.image[b].data(), boxes.width, b, kp, s, c, sn, patch);
+  else
+    sample_patch_from<CheckBounds, false>(ii, nullptr, 0, b, kp, s, c, sn, patch);
 }
 
 template <bool Extended, bool CheckBounds>
@@ -133,26 +125,51 @@ void describe_one(const IntegralImage& ii, const BoxImages& boxes, const cv::Key
   sample_patch<CheckBounds>(ii, boxes, kp, s, c, sn, patch);
   const WeightTable& g = weights();
 
+  // Sums per sub-region: (sum du, sum dv, sum |du|, sum |dv|), or for the extended descriptor the
+  // sums of du and |du| split by the sign of dv and those of dv and |dv| split by the sign of du.
+  // Each band of 5 sample rows is first summed per column (contiguous loops of 20 that vectorise),
+  // then the columns of each sub-region are added up.
   constexpr int kValues = Extended ? 8 : 4;
   constexpr int kLength = kRegions * kRegions * kValues;
-  std::fill(out, out + kLength, 0.f);
-  for (int m = 0; m < kSamples; ++m) {
-    const float* p0 = patch.value + m * kPatch;
-    const float* p1 = p0 + kPatch;
-    const float* g_row = g.data() + m * kSamples;
-    alignas(16) float du[kSamples], dv[kSamples];
-    for (int k = 0; k < kSamples; ++k) {
-      du[k] = g_row[k] * ((p0[k + 1] + p1[k + 1]) - (p0[k] + p1[k]));
-      dv[k] = g_row[k] * ((p1[k] + p1[k + 1]) - (p0[k] + p0[k + 1]));
-    }
-    if (CheckBounds) {
-      // Samples whose wavelet leaves the image would respond to the border: they count nothing.
+  for (int band = 0; band < kRegions; ++band) {
+    alignas(16) float column[kValues][kSamples] = {};
+    for (int m = band * kPerRegion; m < (band + 1) * kPerRegion; ++m) {
+      const float* p0 = patch.value + m * kPatch;
+      const float* p1 = p0 + kPatch;
+      const float* g_row = g.data() + m * kSamples;
       for (int k = 0; k < kSamples; ++k) {
-        du[k] = du[k] == du[k] ? du[k] : 0.f;
-        dv[k] = dv[k] == dv[k] ? dv[k] : 0.f;
+        float u = g_row[k] * ((p0[k + 1] + p1[k + 1]) - (p0[k] + p1[k]));
+        float v = g_row[k] * ((p1[k] + p1[k + 1]) - (p0[k] + p0[k + 1]));
+        if (CheckBounds) {
+          // Samples whose wavelet leaves the image would respond to the border: they count nothing.
+          u = u == u ? u : 0.f;
+          v = v == v ? v : 0.f;
+        }
+        const float au = std::abs(u), av = std::abs(v);
+        if constexpr (!Extended) {
+          column[0][k] += u;
+          column[1][k] += v;
+          column[2][k] += au;
+          column[3][k] += av;
+        } else {
+          const bool v_negative = v < 0.f, u_negative = u < 0.f;
+          column[0][k] += v_negative ? u : 0.f;
+          column[1][k] += v_negative ? au : 0.f;
+          column[2][k] += v_negative ? 0.f : u;
+          column[3][k] += v_negative ? 0.f : au;
+          column[4][k] += u_negative ? v : 0.f;
+          column[5][k] += u_negative ? av : 0.f;
+          column[6][k] += u_negative ? 0.f : v;
+          column[7][k] += u_negative ? 0.f : av;
+        }
       }
     }
-    accumulate_row<Extended>(du, dv, out + (m / kPerRegion) * kRegions * kValues);
+    float* sums = out + band * kRegions * kValues;
+    for (int r = 0; r < kRegions; ++r)
+      for (int i = 0; i < kValues; ++i) {
+        const float* c = column[i] + r * kPerRegion;
+        sums[r * kValues + i] = ((c[0] + c[1]) + (c[2] + c[3])) + c[4];
+      }
   }
   float norm2 = 0.f;
   for (int i = 0; i < kLength; ++i) norm2 += out[i] * out[i];
