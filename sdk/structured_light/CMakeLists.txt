@@ -7,6 +7,7 @@ gridlight_add_library(gridlight_structured_light
     src/stripe_colours.cpp
     src/grid_topology.cpp
     src/stripe_indexing.cpp
+    src/epipolar_decoding.cpp
     src/grid_decoder.cpp
     src/reconstruction.cpp
     src/scanner.cpp

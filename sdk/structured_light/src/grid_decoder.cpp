@@ -8,6 +8,7 @@
 #include <set>
 
 #include "decode_trace.hpp"
+#include "epipolar_decoding.hpp"
 #include "gridlight/core/error.hpp"
 #include "grid_topology.hpp"
 #include "stripe_colours.hpp"
@@ -150,6 +151,30 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   };
   refine(vcurves, topo.vertical_links, expected_cols, vcentres, true, col_of);
   refine(hcurves, topo.horizontal_links, expected_rows, hcentres, false, row_of);
+  timer.lap(result.timings, "code");
+
+  if (rig && options.epipolar_decoding) {
+    std::vector<cv::Point2d> cam;
+    cam.reserve(topo.crossings.size());
+    for (const detail::Crossing& cr : topo.crossings) cam.push_back(cr.pos);
+    const std::vector<cv::Point2d> cam_u = undistort_pixels(rig->camera, cam);
+    std::vector<cv::Point2d> prj;
+    prj.reserve(static_cast<size_t>(pattern.visible_rows) * pattern.visible_cols);
+    for (int j = 0; j < pattern.visible_rows; ++j)
+      for (int i = 0; i < pattern.visible_cols; ++i) prj.push_back(pattern.projector_pixel(i, j));
+    const std::vector<cv::Point2d> prj_list = undistort_pixels(rig->projector, prj);
+    cv::Mat prj_u(pattern.visible_rows, pattern.visible_cols, CV_64FC2);
+    for (int j = 0; j < pattern.visible_rows; ++j)
+      for (int i = 0; i < pattern.visible_cols; ++i) {
+        const cv::Point2d& p = prj_list[static_cast<size_t>(j) * pattern.visible_cols + i];
+        prj_u.at<cv::Vec2d>(j, i) = cv::Vec2d(p.x, p.y);
+      }
+    detail::EpipolarDecodingParams ep;
+    ep.max_epipolar_px = options.max_epipolar_px;
+    detail::decode_with_epipolar(vcurves, hcurves, topo.crossings, cam_u, prj_u, fundamental, expected_cols, expected_rows, ep,
+                                 col_of, row_of);
+    timer.lap(result.timings, "epipolar decoding");
+  }
 
   // Nodes; a (col, row) claimed by two crossings is ambiguous and dropped.
   std::vector<GridNode> nodes;
@@ -223,7 +248,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     unique.push_back(merged);
     unique_candidates.push_back(sources);
   }
-  timer.lap(result.timings, "code");
+  timer.lap(result.timings, "nodes");
 
   int rejected_epipolar = 0;
   if (rig) {

@@ -136,6 +136,7 @@ static std::vector<CurveIndex> index_pass(const std::vector<StripeCurve>& curves
   std::map<int, std::vector<int>> sets;
   for (int c = 0; c < n; ++c) sets[uf.find(c)].push_back(c);
 
+  for (int c = 0; c < n; ++c) result[c].group = uf.find(c), result[c].relative = uf.pot(c);
   int set_id = 0;
   for (auto& [root, members] : sets) {
     ++st.sets;
@@ -198,9 +199,14 @@ std::vector<CurveIndex> index_curves(const std::vector<StripeCurve>& curves, con
     IndexingStats st;
     const std::vector<CurveIndex> more = index_pass(curves, strong, expected_labels, params, &st);
     for (size_t c = 0; c < curves.size(); ++c) {
-      if (!open[c] || more[c].index < 0) continue;
+      if (!open[c]) continue;
+      // Curves still undecoded take this pass's (purer) sets.
+      result[c].group = more[c].group + 100000 * pass;
+      result[c].relative = more[c].relative;
+      if (more[c].index < 0) continue;
       result[c] = more[c];
       result[c].set_id += 100000 * pass;
+      result[c].group += 100000 * pass;
     }
     total.decoded_sets += st.decoded_sets;
     ++pass;

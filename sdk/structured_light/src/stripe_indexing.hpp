@@ -14,6 +14,10 @@ struct CurveIndex {
   bool amended = false;    // own colour disagreed with the code of its set
   float confidence = 0.0f; // 0..1
   int set_id = -1;         // connected set of stripes it was decoded with
+  // The set of linked stripes it belongs to (decoded or not) and its index relative to that
+  // set: the epipolar stage decodes or re-decodes whole sets at once.
+  int group = -1;
+  int relative = 0;
 };
 
 struct IndexingParams {

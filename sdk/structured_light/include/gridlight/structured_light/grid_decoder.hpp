@@ -62,6 +62,10 @@ struct GridDecoderOptions {
   int min_code_matches = 4;           // stripes agreeing with the code before a set is trusted
   double min_code_agreement = 0.7;    // fraction of a set's coloured stripes that must agree
   double max_epipolar_px = 2.0;       // rig only: reject nodes farther from their epipolar line
+  // Rig only: decode stripe sets the colour code could not (1-3 stripes, misread colours) and
+  // re-decode sets whose offset most of their crossings' epipolar lines contradict, at the offset
+  // those lines agree on (when the set's own colours do not contradict it).
+  bool epipolar_decoding = true;
   // Keep only crossings where both stripes continue on both sides (two samples each within
   // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
   // a three-armed "crossing" of two unrelated stripes; its label would be wrong.
