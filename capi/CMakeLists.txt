@@ -1,6 +1,6 @@
 # libgridlight: the stable C ABI, one shared library with the SDK linked in.
 add_library(gridlight_capi SHARED
-  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp src/c_api_renderer.cpp)
+  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp src/c_api_renderer.cpp src/c_api_platform.cpp)
 add_library(Gridlight::gridlight ALIAS gridlight_capi)
 set_target_properties(gridlight_capi PROPERTIES
   OUTPUT_NAME gridlight
@@ -15,7 +15,7 @@ target_include_directories(gridlight_capi
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(gridlight_capi PRIVATE gridlight_calibration gridlight_sim gridlight_structured_light gridlight_tracking gridlight_renderer opencv_imgproc)
-target_link_libraries(gridlight_capi PRIVATE opencv_imgcodecs)
+target_link_libraries(gridlight_capi PRIVATE opencv_imgcodecs gridlight_platform)
 target_compile_definitions(gridlight_capi PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 target_link_options(gridlight_capi PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/gridlight.map)
 # Every symbol resolved at link time, except under sanitizers: clang puts their runtime in the
@@ -102,3 +102,8 @@ endif()
 gridlight_add_test(capi_renderer_test
   SOURCES tests/capi_renderer_test.cpp
   LINKS gridlight_capi)
+
+# Frame sources and recordings through the C ABI.
+gridlight_add_test(capi_platform_test
+  SOURCES tests/capi_platform_test.cpp
+  LINKS gridlight_capi opencv_imgcodecs)

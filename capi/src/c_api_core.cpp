@@ -45,6 +45,9 @@ GRIDLIGHT_API const char* gridlight_status_string(int32_t status) {
     case GRIDLIGHT_ERROR_BUFFER_TOO_SMALL: return "buffer too small";
     case GRIDLIGHT_ERROR_OUT_OF_MEMORY: return "out of memory";
     case GRIDLIGHT_ERROR_INTERNAL: return "internal error";
+    case GRIDLIGHT_ERROR_TIMEOUT: return "timeout";
+    case GRIDLIGHT_ERROR_END_OF_STREAM: return "end of stream";
+    case GRIDLIGHT_ERROR_DEVICE_LOST: return "device lost";
     default: return "unknown status";
   }
 }

@@ -64,6 +64,10 @@ GRIDLIGHT_API const char* gridlight_runtime_version_string(void);
 #define GRIDLIGHT_ERROR_BUFFER_TOO_SMALL 7 /* caller buffer too small; the needed size is reported */
 #define GRIDLIGHT_ERROR_OUT_OF_MEMORY 8
 #define GRIDLIGHT_ERROR_INTERNAL 9         /* a bug in Gridlight: please report the message */
+/* Outcomes of gridlight_source_read() that a capture loop handles (no frame was delivered): */
+#define GRIDLIGHT_ERROR_TIMEOUT 10         /* no frame within the timeout; the source keeps running */
+#define GRIDLIGHT_ERROR_END_OF_STREAM 11   /* a finite source has delivered every frame */
+#define GRIDLIGHT_ERROR_DEVICE_LOST 12     /* the camera went away; the source is closed, reopen it */
 
 /* A short, static description of a status code ("invalid argument"); never NULL. */
 GRIDLIGHT_API const char* gridlight_status_string(int32_t status);
@@ -347,6 +351,164 @@ GRIDLIGHT_API int32_t gridlight_renderer_render(gridlight_renderer* renderer, co
                                                 const gridlight_pose* cam_from_world,
                                                 const gridlight_image_view* background, uint8_t* out,
                                                 size_t out_bytes, int32_t out_stride_bytes, int32_t out_format);
+
+/* ---- Frame sources: cameras, image folders, videos, the virtual rig, recordings ----------- */
+
+/* The application pulls frames: gridlight_source_read() returns the next one, and nothing runs in
+ * the background. A source is opened and started by its gridlight_source_open_* call. */
+typedef struct gridlight_source gridlight_source;
+
+#define GRIDLIGHT_SOURCE_V4L2 1         /* a V4L2 camera node (/dev/videoN) */
+#define GRIDLIGHT_SOURCE_IMAGE_FOLDER 2 /* images sorted by file name */
+#define GRIDLIGHT_SOURCE_VIDEO_FILE 3   /* decoded with FFmpeg */
+#define GRIDLIGHT_SOURCE_VIRTUAL_RIG 4  /* rendered by the virtual rig along a trajectory */
+#define GRIDLIGHT_SOURCE_REPLAY 5       /* a recording made with gridlight_recorder */
+
+#define GRIDLIGHT_V4L2_FORMAT_ANY 0   /* YUYV when it reaches the requested rate at that size, else MJPEG */
+#define GRIDLIGHT_V4L2_FORMAT_YUYV 1
+#define GRIDLIGHT_V4L2_FORMAT_MJPEG 2
+
+#define GRIDLIGHT_PACING_AS_FAST_AS_POSSIBLE 0 /* finite sources: the next frame at once */
+#define GRIDLIGHT_PACING_RECORDED 1            /* finite sources: each frame when its time stamp is due */
+
+typedef struct gridlight_camera_options {
+  uint32_t struct_size;
+  const char* device;   /* NULL: "/dev/video0" */
+  int32_t width;        /* exactly this size (the rig calibration's); 0: 640x480 */
+  int32_t height;
+  double fps;           /* the nearest rate the camera has at that size; 0: 30 */
+  int32_t pixel_format; /* GRIDLIGHT_V4L2_FORMAT_* */
+  int32_t buffer_count; /* driver buffers to map; 0: 4 */
+  double exposure_ms;   /* manual exposure (the thesis used 15); 0: leave the camera's own */
+  int32_t gain;         /* V4L2 gain in the device's units; -1: leave the camera's own */
+  int32_t require_controls; /* 1: fail when exposure or gain cannot be set; 0: a log note */
+} gridlight_camera_options;
+#define GRIDLIGHT_CAMERA_OPTIONS_INIT {sizeof(gridlight_camera_options), NULL, 0, 0, 0.0, GRIDLIGHT_V4L2_FORMAT_ANY, 0, 0.0, -1, 0}
+
+/* Opens a V4L2 camera and starts streaming. A path that does not exist or is no camera gives
+ * GRIDLIGHT_ERROR_FILE; a size or format the camera lacks GRIDLIGHT_ERROR_INVALID_ARGUMENT with
+ * the modes it has. */
+GRIDLIGHT_API int32_t gridlight_source_open_camera(const gridlight_camera_options* options, gridlight_source** out_source);
+
+typedef struct gridlight_file_source_options {
+  uint32_t struct_size;
+  int32_t kind;   /* 0: from the path (a folder with manifest.yml is a recording, another folder
+                     an image folder, a file a video); or GRIDLIGHT_SOURCE_IMAGE_FOLDER,
+                     _VIDEO_FILE or _REPLAY */
+  int32_t pacing; /* GRIDLIGHT_PACING_* */
+  double fps;     /* image folders: their rate (0: 30); videos: overrides the file's (0: the file's) */
+} gridlight_file_source_options;
+#define GRIDLIGHT_FILE_SOURCE_OPTIONS_INIT {sizeof(gridlight_file_source_options), 0, GRIDLIGHT_PACING_AS_FAST_AS_POSSIBLE, 0.0}
+
+/* Opens an image folder, a video file or a recording and starts it. A missing, empty or corrupt
+ * one gives GRIDLIGHT_ERROR_FILE naming the file (and the key, for recordings). */
+GRIDLIGHT_API int32_t gridlight_source_open_file(const char* path, const gridlight_file_source_options* options,
+                                                 gridlight_source** out_source);
+
+typedef struct gridlight_virtual_rig_source_options {
+  uint32_t struct_size;
+  const gridlight_virtual_rig_options* virtual_rig; /* NULL: defaults */
+  int32_t pacing;         /* GRIDLIGHT_PACING_* */
+  int32_t scan_frames;    /* frames at the scan-time pose before the orbit starts (an app grabs
+                             its pattern and reference frames there, as with a camera held
+                             still); -1: 2 */
+  int32_t frames;         /* orbit frames after those; 0: 30 */
+  double fps;             /* 0: 30 */
+  double yaw_amplitude_deg;   /* one sine period of yaw over the orbit; < 0: 9.74 (0.17 rad) */
+  double pitch_amplitude_deg; /* half a period of pitch; < 0: 5.16 (0.09 rad) */
+  double distance_min;    /* the distance, as a factor of the scan-time one, swept min -> max ->
+                             min; 0: 1 */
+  double distance_max;
+  const gridlight_pose* poses; /* instead of the orbit: `pose_count` cam_from_world poses, one per
+                                  frame at `fps` (NULL: the orbit) */
+  int32_t pose_count;
+  int32_t projector;      /* what the projector shows at first: GRIDLIGHT_PROJECT_* */
+} gridlight_virtual_rig_source_options;
+#define GRIDLIGHT_VIRTUAL_RIG_SOURCE_OPTIONS_INIT {sizeof(gridlight_virtual_rig_source_options), NULL, \
+    GRIDLIGHT_PACING_AS_FAST_AS_POSSIBLE, -1, 0, 0.0, -1.0, -1.0, 0.0, 0.0, NULL, 0, GRIDLIGHT_PROJECT_WHITE}
+
+/* The virtual rig of `rig` as a source: every frame carries its ground-truth pose in
+ * gridlight_frame_info. The orbit turns about the centre of what the camera sees at scan time. */
+GRIDLIGHT_API int32_t gridlight_source_open_virtual_rig(const gridlight_rig* rig,
+                                                        const gridlight_virtual_rig_source_options* options,
+                                                        gridlight_source** out_source);
+/* What a virtual rig's projector shows from the next frame on (GRIDLIGHT_PROJECT_*): how an app
+ * "projects" its pattern. GRIDLIGHT_ERROR_INVALID_STATE for other sources. */
+GRIDLIGHT_API int32_t gridlight_source_set_projector(gridlight_source* source, int32_t what);
+
+GRIDLIGHT_API void gridlight_source_destroy(gridlight_source* source);
+
+/* One frame's details. An output struct: set struct_size (GRIDLIGHT_FRAME_INFO_INIT). */
+typedef struct gridlight_frame_info {
+  uint32_t struct_size;
+  int32_t has_pose;  /* 1 when the source knows the pose: the virtual rig's ground truth, or the
+                        pose a recording stored */
+  uint64_t sequence; /* cameras: the driver's counter (a gap = dropped frames); else the index */
+  double timestamp;  /* seconds; cameras: the driver's, CLOCK_MONOTONIC */
+  gridlight_pose cam_from_world;
+} gridlight_frame_info;
+#define GRIDLIGHT_FRAME_INFO_INIT {sizeof(gridlight_frame_info), 0, 0, 0.0, {{0}, {0}}}
+
+/* Waits at most `timeout_ms` (negative: no limit) for the next frame and points `out_frame` at it:
+ * BGR8, owned by the source, valid until the next read, reopen or destroy. `out_info` may be NULL.
+ * GRIDLIGHT_ERROR_TIMEOUT, _END_OF_STREAM and _DEVICE_LOST say why there is no frame (then
+ * out_frame's data is NULL); after DEVICE_LOST, gridlight_source_reopen() once it is back. */
+GRIDLIGHT_API int32_t gridlight_source_read(gridlight_source* source, int32_t timeout_ms, gridlight_image_view* out_frame,
+                                            gridlight_frame_info* out_info);
+/* Closes and opens the source again: a camera reconnects, a finite source starts over. */
+GRIDLIGHT_API int32_t gridlight_source_reopen(gridlight_source* source);
+
+/* A source's properties. An output struct: set struct_size (GRIDLIGHT_SOURCE_INFO_INIT). */
+typedef struct gridlight_source_info {
+  uint32_t struct_size;
+  int32_t kind;          /* GRIDLIGHT_SOURCE_* */
+  int32_t width;
+  int32_t height;
+  int32_t pixel_format;  /* of the frames read: GRIDLIGHT_PIXEL_BGR8 */
+  int32_t reserved;      /* 0 */
+  double fps;            /* nominal; 0 when unknown */
+  int64_t frame_count;   /* frames of a finite source; -1 for cameras or when unknown */
+  const char* description; /* "v4l2 /dev/video0 (HD Webcam) 640x480 MJPG 30 fps"; owned by the
+                              source, valid until the next call on it */
+} gridlight_source_info;
+#define GRIDLIGHT_SOURCE_INFO_INIT {sizeof(gridlight_source_info), 0, 0, 0, 0, 0, 0.0, 0, NULL}
+
+/* Fails with GRIDLIGHT_ERROR_INVALID_STATE while the source is closed (after DEVICE_LOST). */
+GRIDLIGHT_API int32_t gridlight_source_get_info(gridlight_source* source, gridlight_source_info* out_info);
+/* The rig a recording was made with, as a new handle (GRIDLIGHT_ERROR_INVALID_STATE for other
+ * sources and for recordings without one). */
+GRIDLIGHT_API int32_t gridlight_source_get_rig(const gridlight_source* source, gridlight_rig** out_rig);
+
+/* ---- Recording a session to a folder (replayed by gridlight_source_open_file) -------------- */
+
+/* The folder holds manifest.yml (format gridlight-recording, with its version), frames/NNNNNN.png
+ * (lossless), timestamps.csv, poses.csv (the frames' own poses), rig.yml, pattern.yml and
+ * tracking.csv (the tracking results given to gridlight_recorder_write); numbers with 17
+ * significant digits, so a replay gives the same doubles. Rows are flushed frame by frame: a
+ * session cut short still replays up to its last whole frame. */
+typedef struct gridlight_recorder gridlight_recorder;
+
+typedef struct gridlight_recorder_options {
+  uint32_t struct_size;
+  const char* folder;             /* created; must be missing or empty unless `overwrite` */
+  const char* source_description; /* for people, into the manifest; NULL: "" */
+  int32_t overwrite;              /* 1: replace a recording there (only a recording's files) */
+  int32_t png_compression;        /* 0..9; -1: 1 (fast: it runs at camera rate) */
+  const gridlight_rig* rig;       /* saved as rig.yml; NULL: none */
+  const char* pattern_descriptor; /* a pattern .yml to copy as pattern.yml; NULL: none */
+} gridlight_recorder_options;
+#define GRIDLIGHT_RECORDER_OPTIONS_INIT {sizeof(gridlight_recorder_options), NULL, NULL, 0, -1, NULL, NULL}
+
+GRIDLIGHT_API int32_t gridlight_recorder_create(const gridlight_recorder_options* options, gridlight_recorder** out_recorder);
+/* Appends a frame (any GRIDLIGHT_PIXEL_* format, stored as BGR8; every frame the size of the
+ * first). `info` (may be NULL: sequence = index, the view's timestamp, no pose) gives its sequence,
+ * time stamp and own pose; `result` (may be NULL) the tracking result, written to tracking.csv. */
+GRIDLIGHT_API int32_t gridlight_recorder_write(gridlight_recorder* recorder, const gridlight_image_view* frame,
+                                               const gridlight_frame_info* info, const gridlight_frame_result* result);
+/* Writes the final manifest (complete: 1); later writes fail with GRIDLIGHT_ERROR_INVALID_STATE.
+ * destroy() finishes a recording that was not. */
+GRIDLIGHT_API int32_t gridlight_recorder_finish(gridlight_recorder* recorder);
+GRIDLIGHT_API void gridlight_recorder_destroy(gridlight_recorder* recorder);
 
 #ifdef __cplusplus
 } /* extern "C" */
