@@ -1,1 +1,4 @@
 add_subdirectory(gridlight)
+if(TARGET gridlight_capi)
+  add_subdirectory(gridlight-ar)
+endif()
