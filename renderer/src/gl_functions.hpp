@@ -23,6 +23,7 @@ namespace gridlight::detail {
   X(PFNGLENABLEPROC, Enable)                                        \
   X(PFNGLDISABLEPROC, Disable)                                      \
   X(PFNGLVIEWPORTPROC, Viewport)                                    \
+  X(PFNGLSCISSORPROC, Scissor)                                      \
   X(PFNGLCLEARCOLORPROC, ClearColor)                                \
   X(PFNGLCLEARDEPTHPROC, ClearDepth)                                \
   X(PFNGLCLEARPROC, Clear)                                          \
@@ -44,6 +45,7 @@ namespace gridlight::detail {
   X(PFNGLBINDTEXTUREPROC, BindTexture)                              \
   X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                \
   X(PFNGLTEXSUBIMAGE2DPROC, TexSubImage2D)                          \
+  X(PFNGLTEXIMAGE2DMULTISAMPLEPROC, TexImage2DMultisample)          \
   X(PFNGLTEXPARAMETERIPROC, TexParameteri)                          \
   X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                          \
   X(PFNGLGENERATEMIPMAPPROC, GenerateMipmap)                        \

@@ -159,7 +159,15 @@ void Framebuffer::create(const GlFunctions& gl, cv::Size new_size, int new_sampl
   samples = new_samples > 1 ? new_samples : 0;
   gl.GenFramebuffers(1, &fbo);
   gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-  if (color_texture) {
+  if (color_texture && samples > 0) {
+    // Fixed sample locations: the depth renderbuffer has them implicitly, and a framebuffer
+    // mixing the two is complete only if the texture has them too.
+    gl.GenTextures(1, &color_tex);
+    gl.BindTexture(GL_TEXTURE_2D_MULTISAMPLE, color_tex);
+    gl.TexImage2DMultisample(GL_TEXTURE_2D_MULTISAMPLE, samples, GL_RGBA8, size.width, size.height, GL_TRUE);
+    gl.BindTexture(GL_TEXTURE_2D_MULTISAMPLE, 0);
+    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D_MULTISAMPLE, color_tex, 0);
+  } else if (color_texture) {
     gl.GenTextures(1, &color_tex);
     gl.BindTexture(GL_TEXTURE_2D, color_tex);
     gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, size.width, size.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);

@@ -42,8 +42,9 @@ struct GpuMap {
 };
 
 // A framebuffer with an RGBA8 colour buffer and optionally a depth buffer. With samples > 1 both
-// are multisampled renderbuffers; with `color_texture` the colour is a texture (single-sample
-// only) so later passes can sample it.
+// are multisampled; with `color_texture` the colour is a texture (GL_TEXTURE_2D, or
+// GL_TEXTURE_2D_MULTISAMPLE with samples > 1) so later passes can sample it, otherwise a
+// renderbuffer. Depth is always a renderbuffer.
 struct Framebuffer {
   GLuint fbo = 0, color_rb = 0, color_tex = 0, depth_rb = 0;
   cv::Size size;

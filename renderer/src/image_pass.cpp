@@ -1,5 +1,7 @@
 #include "image_pass.hpp"
 
+#include <string>
+
 #include "shader_program.hpp"
 #include "shader_sources.hpp"
 
@@ -21,11 +23,40 @@ void ImagePass::build_copy(const GlFunctions& gl) {
   u_copy_image_ = gl.GetUniformLocation(copy_program_, "u_image");
 }
 
+void ImagePass::build_resolve(const GlFunctions& gl, int samples) {
+  if (resolve_program_) gl.DeleteProgram(resolve_program_);
+  resolve_program_ = 0;
+  const std::string fragment = resolve_fragment_shader(samples);
+  resolve_program_ = build_program(gl, kImageVertexShader, fragment.c_str(), "multisample composite");
+  resolve_samples_ = samples;
+  u_resolve_content_ = gl.GetUniformLocation(resolve_program_, "u_content");
+}
+
 void ImagePass::destroy(const GlFunctions& gl) {
   if (program_) gl.DeleteProgram(program_);
   if (copy_program_) gl.DeleteProgram(copy_program_);
+  if (resolve_program_) gl.DeleteProgram(resolve_program_);
   if (vao_) gl.DeleteVertexArrays(1, &vao_);
-  program_ = copy_program_ = vao_ = 0;
+  program_ = copy_program_ = resolve_program_ = vao_ = 0;
+  resolve_samples_ = 0;
+}
+
+void ImagePass::composite_multisample(const GlFunctions& gl, GLuint texture, int samples) {
+  if (vao_ == 0) gl.GenVertexArrays(1, &vao_);
+  if (resolve_program_ == 0 || resolve_samples_ != samples) build_resolve(gl, samples);
+  gl.Disable(GL_DEPTH_TEST);
+  gl.DepthMask(GL_FALSE);
+  gl.Enable(GL_BLEND);
+  gl.BlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  gl.BindVertexArray(vao_);
+  gl.ActiveTexture(GL_TEXTURE0);
+  gl.BindTexture(GL_TEXTURE_2D_MULTISAMPLE, texture);
+  gl.UseProgram(resolve_program_);
+  gl.Uniform1i(u_resolve_content_, 0);
+  gl.DrawArrays(GL_TRIANGLES, 0, 3);
+  gl.BindTexture(GL_TEXTURE_2D_MULTISAMPLE, 0);
+  gl.Disable(GL_BLEND);
+  gl.DepthMask(GL_TRUE);
 }
 
 void ImagePass::draw(const GlFunctions& gl, const Source& source, GLuint map, cv::Size output_size,

@@ -1,7 +1,11 @@
 // The frame pipeline. Two shapes of frame:
-//  - pinhole output (kIgnore, kUndistortBackground, or no distortion): background, occluder depth,
-//    content and occluder view all go into one (multisampled) framebuffer at the output size,
-//    resolved into a single-sample one for readback;
+//  - pinhole output (kIgnore, kUndistortBackground, or no distortion), MSAA off: background,
+//    occluder depth, content and occluder view all go into one framebuffer at the output size;
+//  - pinhole output with MSAA: the background goes straight into the single-sample output
+//    framebuffer (it needs no anti-aliasing, and llvmpipe would store and resolve every sample of
+//    it); occluder depth and content go into a multisampled framebuffer cleared to transparent,
+//    then are resolved and blended over the background in one pass (premultiplied coverage). The
+//    multisampled work is scissored to the content's projected bounding box;
 //  - distorted output (kDistortContent with distortion): occluder and content go into a
 //    transparent pinhole canvas, resolved into a texture; the output framebuffer gets the raw
 //    background and then the canvas warped through the distortion map, blended over it.
@@ -84,8 +88,8 @@ struct Renderer::Impl {
 
   detail::ScenePass scene;
   detail::ImagePass image_pass;
-  detail::Framebuffer scene_fb;   // output size, multisampled when MSAA is on, with depth
-  detail::Framebuffer output_fb;  // output size, single sample: resolve target and warp target
+  detail::Framebuffer scene_fb;   // output size with depth; with MSAA, multisampled content only
+  detail::Framebuffer output_fb;  // output size, single sample: background + composite, warp target
   detail::Framebuffer canvas_fb;  // distorted output: pinhole canvas with depth
   detail::Framebuffer canvas_texture_fb;
   detail::GpuImage background;
@@ -136,6 +140,10 @@ struct Renderer::Impl {
     gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_texture);
     gl.GetIntegerv(GL_MAX_VIEWPORT_DIMS, max_viewport);
     gl.GetIntegerv(GL_MAX_SAMPLES, &max_samples);
+    // The content's colour is a multisampled texture the composite pass reads.
+    GLint max_color_texture_samples = 0;
+    gl.GetIntegerv(GL_MAX_COLOR_TEXTURE_SAMPLES, &max_color_texture_samples);
+    max_samples = std::min(max_samples, max_color_texture_samples);
     const int limit = std::min({max_renderbuffer, max_texture, max_viewport[0], max_viewport[1]});
     if (options.size.width > limit || options.size.height > limit) {
       throw InvalidArgument("renderer size " + size_text(options.size) + " exceeds what " + gl_renderer +
@@ -144,7 +152,7 @@ struct Renderer::Impl {
     max_texture_side = max_texture;
     samples = options.msaa_samples > 1 ? std::min(options.msaa_samples, max_samples) : 0;
     if (samples < 2) samples = 0;
-    scene_fb.create(gl, options.size, samples, true, false);
+    scene_fb.create(gl, options.size, samples, true, samples > 0);
     output_fb.create(gl, options.size, 0, false, false);
     check_gl(gl, "creating the renderer");
   }
@@ -200,6 +208,10 @@ struct Renderer::Impl {
 
   void render_pinhole(bool with_background, const CameraIntrinsics& out,
                       detail::SceneCamera& camera, StageTimer& timer, StageTimings& timings) {
+    if (samples > 0) {
+      render_pinhole_multisampled(with_background, out, camera, timer, timings);
+      return;
+    }
     const cv::Vec4f clear_colour = clear_rgba(options.clear_color);
     clear(scene_fb, clear_colour);
     if (with_background) {
@@ -208,12 +220,35 @@ struct Renderer::Impl {
     timer.lap(timings, "background");
     camera.projection = gl_projection_matrix(out, options.near_plane, options.far_plane);
     draw_scene(camera, timer, timings);
-    if (samples > 0) {
-      blit(scene_fb, output_fb);
-      final_fbo = output_fb.fbo;
+    final_fbo = scene_fb.fbo;
+    timer.lap(timings, "composite");
+  }
+
+  // Background first: llvmpipe rasterises it on its worker threads while this thread transforms
+  // and bins the content.
+  void render_pinhole_multisampled(bool with_background, const CameraIntrinsics& out, detail::SceneCamera& camera,
+                                   StageTimer& timer, StageTimings& timings) {
+    const cv::Vec4f clear_colour = clear_rgba(options.clear_color);
+    if (with_background) {
+      // The copy covers every pixel opaquely: no clear needed.
+      gl.BindFramebuffer(GL_FRAMEBUFFER, output_fb.fbo);
+      gl.Viewport(0, 0, output_fb.size.width, output_fb.size.height);
+      image_pass.draw(gl, {background.texture, background.size, false}, 0, options.size, clear_colour);
     } else {
-      final_fbo = scene_fb.fbo;
+      clear(output_fb, clear_colour);
     }
+    final_fbo = output_fb.fbo;
+    timer.lap(timings, "background");
+    camera.projection = gl_projection_matrix(out, options.near_plane, options.far_plane);
+    const cv::Rect box = detail::content_window_bounds(camera, objects, occluder, occluder_view, options.size);
+    if (box.empty()) return;  // nothing on screen: the frame is the background
+    gl.Enable(GL_SCISSOR_TEST);
+    gl.Scissor(box.x, box.y, box.width, box.height);
+    clear(scene_fb, cv::Vec4f(0, 0, 0, 0));
+    draw_scene(camera, timer, timings);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, output_fb.fbo);
+    image_pass.composite_multisample(gl, scene_fb.color_tex, samples);
+    gl.Disable(GL_SCISSOR_TEST);
     timer.lap(timings, "composite");
   }
 
@@ -307,6 +342,7 @@ ObjectId Renderer::add_object(const TriangleMesh& mesh, const Material& material
   detail::SceneObject object;
   object.material = material;
   object.world_from_model = world_from_model;
+  object.bounds = detail::VertexBounds::of(mesh.vertices);
   cv::Mat texture;
   object.color_source = impl_->resolve_colors(mesh, material, texture);
   TriangleMesh with_normals;
@@ -387,6 +423,7 @@ void Renderer::set_occluder(const TriangleMesh& scan, const cv::Matx44d& world_f
   impl_->occluder.mesh = mesh;
   impl_->occluder.world_from_scan = world_from_scan;
   impl_->occluder.centre_in_world = centre_world;
+  impl_->occluder.bounds = detail::VertexBounds::of(scan.vertices);
   // Largest stretch of the linear part bounds how far the half-diagonal can reach.
   cv::Mat singular;
   cv::SVD::compute(cv::Mat(linear), singular, cv::SVD::NO_UV);

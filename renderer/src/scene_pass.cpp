@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "gridlight/geometry/gl_camera.hpp"
 #include "shader_program.hpp"
@@ -40,7 +41,82 @@ int color_code(ColorSource c) {
   }
 }
 
+// Grows `lo`/`hi` (window pixels) by the projection of a box; false when a corner is at or
+// behind the camera plane, where the projection is unbounded.
+bool add_projected_box(const cv::Matx44d& clip_from_model, const cv::Vec3f& box_min, const cv::Vec3f& box_max,
+                       cv::Size viewport, cv::Vec2d& lo, cv::Vec2d& hi) {
+  for (int corner = 0; corner < 8; ++corner) {
+    const cv::Vec4d p(corner & 1 ? box_max[0] : box_min[0], corner & 2 ? box_max[1] : box_min[1],
+                      corner & 4 ? box_max[2] : box_min[2], 1.0);
+    const cv::Vec4d clip = clip_from_model * p;
+    // Nearer than 1e-9 (or NaN) counts as behind: the division would blow up.
+    if (!(clip[3] > 1e-9)) return false;
+    for (int k = 0; k < 2; ++k) {
+      const double size = k == 0 ? viewport.width : viewport.height;
+      const double window = (clip[k] / clip[3] * 0.5 + 0.5) * size;
+      lo[k] = std::min(lo[k], window);
+      hi[k] = std::max(hi[k], window);
+    }
+  }
+  return true;
+}
+
+bool add_projected_boxes(const cv::Matx44d& clip_from_model, const VertexBounds& bounds, cv::Size viewport,
+                         cv::Vec2d& lo, cv::Vec2d& hi) {
+  for (size_t b = 0; b < bounds.min_corners.size(); ++b) {
+    if (!add_projected_box(clip_from_model, bounds.min_corners[b], bounds.max_corners[b], viewport, lo, hi)) {
+      return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
+
+VertexBounds VertexBounds::of(const std::vector<cv::Vec3f>& vertices) {
+  VertexBounds out;
+  const size_t run = std::max<size_t>(1, (vertices.size() + 255) / 256);
+  for (size_t begin = 0; begin < vertices.size(); begin += run) {
+    const size_t end = std::min(vertices.size(), begin + run);
+    cv::Vec3f lo = vertices[begin], hi = vertices[begin];
+    for (size_t i = begin + 1; i < end; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        lo[k] = std::min(lo[k], vertices[i][k]);
+        hi[k] = std::max(hi[k], vertices[i][k]);
+      }
+    }
+    out.min_corners.push_back(lo);
+    out.max_corners.push_back(hi);
+  }
+  return out;
+}
+
+cv::Rect content_window_bounds(const SceneCamera& camera, const std::map<ObjectId, SceneObject>& objects,
+                               const Occluder& occluder, OccluderView view, cv::Size viewport) {
+  const cv::Rect whole(0, 0, viewport.width, viewport.height);
+  const double inf = std::numeric_limits<double>::infinity();
+  cv::Vec2d lo(inf, inf), hi(-inf, -inf);
+  const cv::Matx44d clip_from_world = camera.projection * camera.view;
+  for (const auto& [id, object] : objects) {
+    if (!object.visible) continue;
+    if (!add_projected_boxes(clip_from_world * object.world_from_model, object.bounds, viewport, lo, hi)) {
+      return whole;
+    }
+  }
+  if (occluder.present() && view != OccluderView::kHidden &&
+      !add_projected_boxes(clip_from_world * occluder.world_from_scan, occluder.bounds, viewport, lo, hi)) {
+    return whole;
+  }
+  if (!(lo[0] <= hi[0]) || !(lo[1] <= hi[1])) return {};
+  // Two pixels of margin: one for pixels whose samples the projected outline only grazes, one for
+  // the float rounding of the GPU's transform against this double-precision one (and line width).
+  const double margin = 2.0;
+  const double x0 = std::max(0.0, std::floor(lo[0] - margin)), y0 = std::max(0.0, std::floor(lo[1] - margin));
+  const double x1 = std::min<double>(viewport.width, std::ceil(hi[0] + margin));
+  const double y1 = std::min<double>(viewport.height, std::ceil(hi[1] + margin));
+  if (x1 <= x0 || y1 <= y0) return {};
+  return cv::Rect(static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0), static_cast<int>(y1 - y0));
+}
 
 ScenePass::Program ScenePass::locate(const GlFunctions& gl, GLuint id) {
   Program p;

@@ -5,6 +5,7 @@
 #include <opencv2/core.hpp>
 
 #include <map>
+#include <vector>
 
 #include "gl_functions.hpp"
 #include "gpu_resources.hpp"
@@ -12,12 +13,21 @@
 
 namespace gridlight::detail {
 
+// Axis-aligned boxes around runs of consecutive vertices (at most 256 runs): far tighter on
+// screen than one box around a mesh seen at an angle, since meshes list their vertices in
+// spatially coherent order; correct for any order, because together they hold every vertex.
+struct VertexBounds {
+  std::vector<cv::Vec3f> min_corners, max_corners;
+  static VertexBounds of(const std::vector<cv::Vec3f>& vertices);
+};
+
 struct SceneObject {
   GpuMesh mesh;
   GpuImage texture;  // only for ColorSource::kTexture
   Material material;
   ColorSource color_source = ColorSource::kUniform;  // resolved: never kAuto
   cv::Matx44d world_from_model = cv::Matx44d::eye();
+  VertexBounds bounds;  // model coordinates
   bool visible = true;
 };
 
@@ -26,6 +36,7 @@ struct Occluder {
   cv::Matx44d world_from_scan = cv::Matx44d::eye();
   cv::Vec3d centre_in_world;  // bounding sphere, for the depth-colour range
   double radius = 0.0;
+  VertexBounds bounds;  // scan coordinates
   bool present() const { return mesh.vao != 0; }
 };
 
@@ -34,6 +45,14 @@ struct SceneCamera {
   cv::Matx44d projection;  // gl_projection_matrix(...)
   cv::Vec3d camera_centre_in_world;
 };
+
+// The window rectangle (GL convention: origin at the bottom-left pixel) holding every pixel that
+// the visible objects, and the occluder when its debug view is shown, can cover, with a margin
+// for rasterisation and sample positions. The whole viewport when a bounding box reaches the
+// camera plane (its projection is unbounded); empty when nothing is drawn or all of it is off
+// screen. The occluder's depth-only pass matters only under content, so it does not widen it.
+cv::Rect content_window_bounds(const SceneCamera& camera, const std::map<ObjectId, SceneObject>& objects,
+                               const Occluder& occluder, OccluderView view, cv::Size viewport);
 
 class ScenePass {
  public:

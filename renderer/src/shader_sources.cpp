@@ -138,6 +138,25 @@ void main() {
 }
 )";
 
+// SAMPLES is defined before this text, so the loop unrolls. The content was cleared to
+// transparent black and drawn opaque, so the mean of the samples is the colour premultiplied by
+// coverage; blended with (ONE, ONE_MINUS_SRC_ALPHA) over the background it gives what resolving
+// samples that each hold either the content or the background would.
+const char* const kResolveFragmentShaderBody = R"(
+uniform sampler2DMS u_content;
+out vec4 o_color;
+void main() {
+  ivec2 texel = ivec2(gl_FragCoord.xy);
+  vec4 sum = vec4(0.0);
+  for (int i = 0; i < SAMPLES; ++i) sum += texelFetch(u_content, texel, i);
+  o_color = sum * (1.0 / float(SAMPLES));
+}
+)";
+
+std::string resolve_fragment_shader(int samples) {
+  return "#version 330 core\n#define SAMPLES " + std::to_string(samples) + "\n" + kResolveFragmentShaderBody;
+}
+
 std::string mesh_fragment_shader(int shading, int color_source) {
   return "#version 330 core\n#define SHADING " + std::to_string(shading) + "\n#define COLOR_SOURCE " +
          std::to_string(color_source) + "\n" + kMeshFragmentShaderBody;

@@ -22,5 +22,9 @@ extern const char* const kImageFragmentShader;
 // triangle, which llvmpipe rasterises much faster than the general shader.
 extern const char* const kImageCopyVertexShader;
 extern const char* const kImageCopyFragmentShader;
+// Resolves multisampled content (drawn over transparent black) to premultiplied RGBA at the
+// fragment's own pixel, for blending over the background; with kImageVertexShader.
+extern const char* const kResolveFragmentShaderBody;
+std::string resolve_fragment_shader(int samples);
 
 }  // namespace gridlight::detail
