@@ -107,3 +107,13 @@ gridlight_add_test(capi_renderer_test
 gridlight_add_test(capi_platform_test
   SOURCES tests/capi_platform_test.cpp
   LINKS gridlight_capi opencv_imgcodecs)
+# The camera entry points against platform's emulated V4L2 device (stall, unplug, reconnect): the
+# shared library hides its internals, so the test compiles the entry-point sources in and injects
+# the device through capi::open_camera_source().
+if(TARGET gridlight_platform_emulated_v4l2)
+  gridlight_add_test(capi_platform_camera_test
+    SOURCES tests/capi_platform_camera_test.cpp src/c_api_platform.cpp src/c_api_support.cpp src/c_api_core.cpp
+    LINKS gridlight_platform_emulated_v4l2 gridlight_platform gridlight_sim gridlight_structured_light gridlight_calibration
+          opencv_imgproc)
+  target_include_directories(capi_platform_camera_test PRIVATE src include)
+endif()
