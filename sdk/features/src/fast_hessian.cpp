@@ -155,19 +155,33 @@ struct OctaveContext {
   std::ptrdiff_t plane;
 };
 
-// The 3x3 neighbourhood of (x, y) in `layer`: from the map for inner layers, computed directly for
-// the two outer layers (they are only ever needed around candidates, so they are never filled).
+// The 3x3 neighbourhood of (x, y) in inner `layer`, from its map.
 void neighbourhood(const OctaveContext& ctx, int layer, int x, int y, float out[3][3]) {
   const int width = ctx.ii->width;
+  const float* map = ctx.maps + (layer - 1) * ctx.plane;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) out[dy + 1][dx + 1] = map[(y + dy) * static_cast<std::ptrdiff_t>(width) + x + dx];
+}
+
+// Fills `out` with the 3x3 neighbourhood of (x, y) in `layer` and returns true when v exceeds all
+// nine; stops at the first that it does not exceed (`out` is then incomplete). The two outer layers
+// have no maps: they are only ever needed around candidates, so their values are computed here.
+bool beats_layer(const OctaveContext& ctx, int layer, int x, int y, float v, float out[3][3]) {
   if (layer >= 1 && layer <= ctx.n_layers) {
-    const float* map = ctx.maps + (layer - 1) * ctx.plane;
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx) out[dy + 1][dx + 1] = map[(y + dy) * static_cast<std::ptrdiff_t>(width) + x + dx];
-    return;
+    neighbourhood(ctx, layer, x, y, out);
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i)
+        if (!(v > out[j][i])) return false;
+    return true;
   }
   const FilterShape f = shape_of(ctx.octave, layer);
-  for (int dy = -1; dy <= 1; ++dy)
-    for (int dx = -1; dx <= 1; ++dx) out[dy + 1][dx + 1] = hessian_at(*ctx.ii, f, x + dx, y + dy);
+  constexpr int kOrder[9][2] = {{0, 0}, {-1, -1}, {0, -1}, {1, -1}, {-1, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  for (const auto& d : kOrder) {
+    float& value = out[d[1] + 1][d[0] + 1];
+    value = hessian_at(*ctx.ii, f, x + d[0], y + d[1]);
+    if (!(v > value)) return false;
+  }
+  return true;
 }
 
 // True when one of the 8 values at p exceeds the threshold.
@@ -179,6 +193,49 @@ inline bool any_above(const float* p, float threshold) {
   bool any = false;
   for (int k = 0; k < 8; ++k) any |= p[k] > threshold;
   return any;
+#endif
+}
+
+// True when row[x] exceeds the threshold and its 8 neighbours in the layer.
+inline bool is_layer_maximum(const float* above, const float* row, const float* below, int x, float threshold) {
+  const float v = row[x];
+  return v > threshold && v > row[x - 1] && v > row[x + 1] && v > above[x - 1] && v > above[x] &&
+         v > above[x + 1] && v > below[x - 1] && v > below[x] && v > below[x + 1];
+}
+
+// is_layer_maximum for x .. x + 7 as the bits of the result; the same comparisons, four per
+// instruction with SSE2. Reads columns x - 1 .. x + 8.
+inline unsigned layer_maxima8(const float* above, const float* row, const float* below, int x, float threshold) {
+#if defined(__SSE2__)
+  const __m128 t = _mm_set1_ps(threshold);
+  unsigned mask = 0;
+  for (int half = 0; half < 2; ++half) {
+    const int c = x + 4 * half;
+    const __m128 v = _mm_loadu_ps(row + c);
+    __m128 m = _mm_and_ps(_mm_cmpgt_ps(v, t), _mm_cmpgt_ps(v, _mm_loadu_ps(row + c - 1)));
+    m = _mm_and_ps(m, _mm_cmpgt_ps(v, _mm_loadu_ps(row + c + 1)));
+    m = _mm_and_ps(m, _mm_and_ps(_mm_cmpgt_ps(v, _mm_loadu_ps(above + c - 1)), _mm_cmpgt_ps(v, _mm_loadu_ps(above + c))));
+    m = _mm_and_ps(m, _mm_cmpgt_ps(v, _mm_loadu_ps(above + c + 1)));
+    m = _mm_and_ps(m, _mm_and_ps(_mm_cmpgt_ps(v, _mm_loadu_ps(below + c - 1)), _mm_cmpgt_ps(v, _mm_loadu_ps(below + c))));
+    m = _mm_and_ps(m, _mm_cmpgt_ps(v, _mm_loadu_ps(below + c + 1)));
+    mask |= static_cast<unsigned>(_mm_movemask_ps(m)) << (4 * half);
+  }
+  return mask;
+#else
+  unsigned mask = 0;
+  for (int i = 0; i < 8; ++i)
+    if (is_layer_maximum(above, row, below, x + i, threshold)) mask |= 1u << i;
+  return mask;
+#endif
+}
+
+inline int count_trailing_zeros(unsigned mask) {  // mask != 0
+#if defined(__GNUC__)
+  return __builtin_ctz(mask);
+#else
+  int n = 0;
+  for (; !(mask & 1u); mask >>= 1) ++n;
+  return n;
 #endif
 }
 
@@ -198,37 +255,25 @@ void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, st
     const float* above = map + static_cast<std::ptrdiff_t>(y - 1) * width;
     const float* row = above + width;
     const float* below = row + width;
-    for (int x = x_begin; x < x_end; ++x) {
-      // Almost every response is below the threshold: skip blocks of 8 that hold none above it.
-      if (x + 8 <= x_end && !any_above(row + x, threshold)) {
-        x += 7;
-        continue;
-      }
+    // Candidate (x, y): above the threshold and above its 8 neighbours in the layer.
+    auto scan_candidate = [&](int x) {
       const float v = row[x];
-      if (!(v > threshold)) continue;
-      if (!(v > row[x - 1] && v > row[x + 1] && v > above[x - 1] && v > above[x] && v > above[x + 1] &&
-            v > below[x - 1] && v > below[x] && v > below[x + 1]))
-        continue;
       float cube[3][3][3];
-      neighbourhood(ctx, layer - 1, x, y, cube[0]);
-      neighbourhood(ctx, layer + 1, x, y, cube[2]);
-      bool is_max = true;
-      for (int s = 0; s < 3 && is_max; s += 2)
-        for (int j = 0; j < 3 && is_max; ++j)
-          for (int i = 0; i < 3; ++i)
-            if (!(v > cube[s][j][i])) {
-              is_max = false;
-              break;
-            }
-      if (!is_max) continue;
+      // An inner neighbour layer is read from its map; the outer layers cost a filter evaluation
+      // per value, so the inner one is compared first and an outer one only up to its first
+      // value that is not below v (the centre first: the most likely to be).
+      const bool lower_is_outer = layer - 1 < 1;
+      if (!beats_layer(ctx, lower_is_outer ? layer + 1 : layer - 1, x, y, v, cube[lower_is_outer ? 2 : 0]) ||
+          !beats_layer(ctx, lower_is_outer ? layer - 1 : layer + 1, x, y, v, cube[lower_is_outer ? 0 : 2]))
+        return;
       for (int j = 0; j < 3; ++j)
         for (int i = 0; i < 3; ++i) cube[1][j][i] = map[(y + j - 1) * static_cast<std::ptrdiff_t>(width) + x + i - 1];
       double offset[3];
-      if (!refine(cube, offset)) continue;
+      if (!refine(cube, offset)) return;
       const double max_shift = ctx.octave == 0 ? kMaxOffsetOctave0 : kMaxOffsetHigherOctaves;
       if (std::abs(offset[0]) > max_shift || std::abs(offset[1]) > max_shift ||
           std::abs(offset[2]) > kMaxOffsetOctave0)
-        continue;
+        return;
       float trace = 0.f;
       hessian_at(ii, shape_of(ctx.octave, layer), x, y, &trace);
       // Subsampled pixel x covers original pixels [x * scale, (x + 1) * scale); its centre is at
@@ -243,6 +288,18 @@ void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, st
       kp.octave = ctx.octave;
       kp.class_id = trace > 0.f ? 1 : (trace < 0.f ? -1 : 0);
       out.push_back(kp);
+    };
+    for (int x = x_begin; x < x_end; x += 8) {
+      unsigned mask = 0;  // bit i: row[x + i] is a candidate
+      if (x + 8 <= x_end) {
+        // Almost every response is below the threshold: skip blocks of 8 that hold none above it.
+        if (!any_above(row + x, threshold)) continue;
+        mask = layer_maxima8(above, row, below, x, threshold);
+      } else {
+        for (int i = 0; x + i < x_end; ++i)
+          if (is_layer_maximum(above, row, below, x + i, threshold)) mask |= 1u << i;
+      }
+      for (; mask != 0; mask &= mask - 1) scan_candidate(x + count_trailing_zeros(mask));
     }
   }
 }
