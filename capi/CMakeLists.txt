@@ -106,7 +106,7 @@ gridlight_add_test(capi_renderer_test
 # Frame sources and recordings through the C ABI.
 gridlight_add_test(capi_platform_test
   SOURCES tests/capi_platform_test.cpp
-  LINKS gridlight_capi opencv_imgcodecs)
+  LINKS gridlight_capi opencv_imgcodecs opencv_videoio)
 # The camera entry points against platform's emulated V4L2 device (stall, unplug, reconnect): the
 # shared library hides its internals, so the test compiles the entry-point sources in and injects
 # the device through capi::open_camera_source().

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <cmath>
 #include <cstring>
@@ -183,6 +184,35 @@ TEST(CApiFileSource, ImageFolderDeliversEveryFrameThenEndOfStream) {
   ASSERT_EQ(gridlight_source_reopen(source), GRIDLIGHT_OK) << last_error();
   ASSERT_EQ(gridlight_source_read(source, 100, &v, nullptr), GRIDLIGHT_OK) << last_error();
   EXPECT_EQ(static_cast<const uint8_t*>(v.data)[0], 10);
+  gridlight_source_destroy(source);
+  fs::remove_all(dir);
+}
+
+TEST(CApiFileSource, VideoFileDeliversEveryFrameAtItsRate) {
+  const fs::path dir = scratch("video");
+  fs::create_directories(dir);
+  const std::string path = (dir / "clip.avi").string();
+  {
+    cv::VideoWriter writer(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 12.5, cv::Size(64, 48));
+    ASSERT_TRUE(writer.isOpened());
+    for (int i = 0; i < 4; ++i) writer.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(40 + 50 * i)));
+  }
+  gridlight_source* source = nullptr;
+  ASSERT_EQ(gridlight_source_open_file(path.c_str(), nullptr, &source), GRIDLIGHT_OK) << last_error();
+  gridlight_source_info info = GRIDLIGHT_SOURCE_INFO_INIT;
+  ASSERT_EQ(gridlight_source_get_info(source, &info), GRIDLIGHT_OK);
+  EXPECT_EQ(info.kind, GRIDLIGHT_SOURCE_VIDEO_FILE);
+  EXPECT_NEAR(info.fps, 12.5, 1e-6);
+  for (int i = 0; i < 4; ++i) {
+    gridlight_image_view v;
+    gridlight_frame_info fi = GRIDLIGHT_FRAME_INFO_INIT;
+    ASSERT_EQ(gridlight_source_read(source, 100, &v, &fi), GRIDLIGHT_OK) << last_error();
+    EXPECT_EQ(v.width, 64);
+    EXPECT_NEAR(static_cast<const uint8_t*>(v.data)[0], 40 + 50 * i, 6);  // JPEG
+    EXPECT_NEAR(fi.timestamp, i / 12.5, 1e-9);
+  }
+  gridlight_image_view v;
+  EXPECT_EQ(gridlight_source_read(source, 100, &v, nullptr), GRIDLIGHT_ERROR_END_OF_STREAM);
   gridlight_source_destroy(source);
   fs::remove_all(dir);
 }

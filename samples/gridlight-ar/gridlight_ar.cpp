@@ -20,9 +20,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <iterator>
 #include <filesystem>
+#include <iterator>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -238,9 +239,11 @@ void write_pose(FILE* f, int has, const gridlight_pose& p) {
 
 int run(const Args& a) {
   Handles h;
+  // Warnings only (a camera control that could not be set...): errors come back from the failing
+  // call with the same text, and the sample reports those itself.
   gridlight_set_log_callback(
       [](int32_t level, const char* message, void*) {
-        std::fprintf(stderr, "gridlight [%s] %s\n", level >= GRIDLIGHT_LOG_ERROR ? "error" : "warning", message);
+        if (level == GRIDLIGHT_LOG_WARNING) std::fprintf(stderr, "gridlight: warning: %s\n", message);
       },
       nullptr, GRIDLIGHT_LOG_WARNING);
   std::error_code ec;
@@ -385,7 +388,19 @@ int run(const Args& a) {
     const int32_t s = read_frame(h.source, 0, &view, &fi);
     if (s == GRIDLIGHT_ERROR_END_OF_STREAM) break;
     if (s == GRIDLIGHT_ERROR_DEVICE_LOST) {
-      std::fprintf(stderr, "gridlight-ar: %s\n", gridlight_last_error_message());
+      // A camera unplugged and plugged back in (or a USB reset) comes back under the same path:
+      // try for 10 s, then give up. The map stays valid; the tracker relocalises by itself.
+      std::fprintf(stderr, "gridlight-ar: %s; reconnecting...\n", gridlight_last_error_message());
+      bool back = false;
+      for (int attempt = 0; attempt < 10 && !back; ++attempt) {
+        std::this_thread::sleep_for(std::chrono::seconds(1));
+        back = gridlight_source_reopen(h.source) == GRIDLIGHT_OK;
+      }
+      if (back) {
+        std::fprintf(stderr, "gridlight-ar: reconnected\n");
+        continue;
+      }
+      std::fprintf(stderr, "gridlight-ar: the camera did not come back: %s\n", gridlight_last_error_message());
       device_lost = true;
       break;
     }
