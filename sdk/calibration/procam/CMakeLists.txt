@@ -16,7 +16,7 @@ gridlight_add_library(gridlight_procam_calibration
 
 # Measures every bar of issue 9 on rig-a against its reference calibration.
 add_executable(gridlight_procam_evaluate tools/procam_evaluate.cpp)
-target_link_libraries(gridlight_procam_evaluate PRIVATE gridlight_procam_calibration opencv_imgcodecs)
+target_link_libraries(gridlight_procam_evaluate PRIVATE gridlight_procam_calibration opencv_calib3d opencv_imgcodecs)
 target_compile_definitions(gridlight_procam_evaluate PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 gridlight_set_warnings(gridlight_procam_evaluate)
 
@@ -27,7 +27,7 @@ gridlight_add_test(procam_calibration_synthetic_test
 
 gridlight_add_test(procam_calibration_rig_a_test
   SOURCES tests/procam_rig_a_test.cpp tests/surface_fit_test.cpp
-  LINKS gridlight_procam_calibration opencv_imgcodecs)
+  LINKS gridlight_procam_calibration opencv_calib3d opencv_imgcodecs)
 if(TARGET procam_calibration_rig_a_test)
   target_include_directories(procam_calibration_rig_a_test PRIVATE tools)
 endif()

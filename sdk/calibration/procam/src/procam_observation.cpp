@@ -82,6 +82,16 @@ void measure_white_levels(const cv::Mat& grey, int radius, std::vector<ProcamNod
 
 }  // namespace
 
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const BoardSpec& board) {
+  board.check();
+  if (white.empty()) return {};
+  const cv::Mat grey = to_grey(white);
+  const cv::Size inner = board.inner_corners();
+  std::vector<cv::Point2f> corners = find_board(grey, inner);
+  if (!corners.empty()) orient_corners(grey, inner, corners);
+  return corners;
+}
+
 std::string observe_procam_view(const ProcamViewImages& images, const GridDecoder& decoder,
                                 const ProcamCalibrationOptions& options, ProcamViewObservations& observations) {
   observations = {};
@@ -91,14 +101,12 @@ std::string observe_procam_view(const ProcamViewImages& images, const GridDecode
   if (images.white.size() != images.grid.size()) {
     return "white-light and colour-grid images differ in size";
   }
-  const cv::Mat grey = to_grey(images.white);
-  const cv::Size inner = options.board.inner_corners();
-  observations.corners = find_board(grey, inner);
+  observations.corners = find_board_corners(images.white, options.board);
   if (observations.corners.empty()) {
     return "checkerboard of " + std::to_string(options.board.squares.width) + "x" +
            std::to_string(options.board.squares.height) + " squares not found in the white-light image";
   }
-  orient_corners(grey, inner, observations.corners);
+  const cv::Mat grey = to_grey(images.white);
 
   const ScanResult scan = decoder.decode(images.grid);
   observations.decoded_nodes = static_cast<int>(scan.nodes.size());

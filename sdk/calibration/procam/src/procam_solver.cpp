@@ -227,6 +227,19 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
     }
     if (removed == 0) break;
     result.outliers_removed += removed;
+    // The thresholds are global, so a view whose nodes are mostly wrong (a bad decode, a board
+    // pose that does not fit) can lose nearly all of them: it leaves rather than reaching the
+    // solver with too few points to fix its pose.
+    std::vector<WorkingView> kept;
+    for (WorkingView& v : views) {
+      if (static_cast<int>(v.board.size()) >= options.min_nodes_per_view) {
+        kept.push_back(std::move(v));
+      } else {
+        skipped.push_back({v.obs->id, "too few grid nodes left after outlier removal: " + std::to_string(v.board.size())});
+      }
+    }
+    views = std::move(kept);
+    if (static_cast<int>(views.size()) < options.min_views) too_few_views(views.size(), options, skipped, "outlier removal");
     result.stereo_rms_px = stereo_refine(views, rig, options, per_view);
   }
   result.planar_stereo_rms_px = result.stereo_rms_px;

@@ -169,6 +169,78 @@ TEST_F(RigA, ScansAsWellAsTheReference) {
   EXPECT_NEAR(c_ours.radius / c_ref.radius, scale_to_reference(), 0.02);
 }
 
+// Our checkerboard corners of views 1-8 (the reference's `sets`, in its order).
+std::vector<std::vector<cv::Point2f>> reference_view_corners(const BoardSpec& board) {
+  std::vector<std::vector<cv::Point2f>> corners;
+  for (const ProcamViewImages& v : load_procam_views(kRigA, {1, 2, 3, 4, 5, 6, 7, 8})) {
+    corners.push_back(find_board_corners(v.white, board));
+  }
+  return corners;
+}
+
+TEST_F(RigA, ReferenceRestsOnSmallerSquaresThanCalibInfoStates) {
+  // Why our lengths are ~8% longer than the reference's: its own final camera and board poses put
+  // the printed checkerboard on the detected corners only with 22.2-22.3 mm squares (its tool
+  // takes the square size from its GUI), not with calib-info.yml's 24 mm. Measured 22.16-22.30 mm
+  // at 0.28-0.47 px RMS, and 8.4-11.2 px RMS at 24 mm. This also checks our corners and the
+  // file's 1-based pixels: half a pixel off would show here.
+  const BoardSpec board = rig_a_options().board;
+  const auto corners = reference_view_corners(board);
+  for (int k = 0; k < 8; ++k) {
+    ASSERT_EQ(corners[static_cast<size_t>(k)].size(), 54u) << "view " << k + 1;
+    const rig_a_check::ReferencePose pose = rig_a_check::reference_pose(kRigA, k);
+    double rms_px = 0.0;
+    const double square = rig_a_check::reference_square_size(pose, board, corners[static_cast<size_t>(k)], &rms_px);
+    EXPECT_NEAR(square, 22.23, 0.2) << "view " << k + 1;
+    EXPECT_LT(rms_px, 0.6) << "view " << k + 1;
+    EXPECT_GT(rig_a_check::reference_corner_rms(pose, board, corners[static_cast<size_t>(k)], board.square_size), 5.0)
+        << "view " << k + 1;
+  }
+  // Our scale against the reference's, measured independently from its triangulated nodes.
+  EXPECT_NEAR(scale_to_reference(), 24.0 / 22.23, 0.01);
+}
+
+TEST_F(RigA, SolverReproducesTheReferenceFromItsOwnCorrespondences) {
+  // The solver part alone: the reference's correspondences (camImgPts, prjImgPts) with the
+  // reference's model choices (no checkerboard corners in the final adjustment, no outlier
+  // removal, a weak board-point prior like its prior that vanishes beyond a millimetre, its
+  // 22.25 mm squares) give calibration.yml back: measured f within 0.63%, principal points 3.5 px
+  // and 9.4 px, |T| +0.8%, T direction 0.31 deg, R 0.14 deg, stereo RMS 0.18 px. So the
+  // differences of our default calibration come from which nodes it uses and its model choices
+  // (docs/calibration.md), not from pixel conventions or the solver.
+  ProcamCalibrationOptions options = rig_a_options();
+  const auto corners = reference_view_corners(options.board);
+  const auto nodes = rig_a_check::reference_nodes(kRigA);
+  ASSERT_EQ(nodes.size(), 8u);
+  std::vector<ProcamViewObservations> observations;
+  for (size_t k = 0; k < nodes.size(); ++k) {
+    ProcamViewObservations o;
+    o.id = static_cast<int>(k) + 1;
+    o.corners = corners[k];
+    o.nodes = nodes[k];
+    o.decoded_nodes = static_cast<int>(nodes[k].size());
+    observations.push_back(std::move(o));
+  }
+  options.board.square_size = 22.25;
+  options.refine_with_corners = false;
+  options.outlier_rounds = 0;
+  options.board_point_sigma = 3.0;
+  const ProcamCalibration c = calibrate_procam(observations, {640, 480}, options);
+  const RigCalibration& r = c.rig;
+  ASSERT_EQ(c.views.size(), 8u) << c.summary();
+  for (auto [a, b] : {std::pair{r.camera.fx, ref().camera.fx}, {r.camera.fy, ref().camera.fy},
+                      {r.projector.fx, ref().projector.fx}, {r.projector.fy, ref().projector.fy}}) {
+    EXPECT_NEAR(a / b, 1.0, 0.012);
+  }
+  EXPECT_LT(std::hypot(r.camera.cx - ref().camera.cx, r.camera.cy - ref().camera.cy), 7.0);
+  EXPECT_LT(std::hypot(r.projector.cx - ref().projector.cx, r.projector.cy - ref().projector.cy), 15.0);
+  const cv::Vec3d t = r.prj_from_cam.t, tr = ref().prj_from_cam.t;
+  EXPECT_NEAR(cv::norm(t) / cv::norm(tr), 1.0, 0.02);
+  EXPECT_LT(std::acos(t.dot(tr) / (cv::norm(t) * cv::norm(tr))) * 180.0 / CV_PI, 0.7);
+  EXPECT_LT(rotation_angle_between(r.prj_from_cam.R, ref().prj_from_cam.R) * 180.0 / CV_PI, 0.4);
+  EXPECT_LT(c.stereo_rms_px, 0.25) << c.summary();
+}
+
 TEST_F(RigA, WritesBothRigFormats) {
   const fs::path dir = fs::temp_directory_path() / ("gridlight-procam-rig-" + std::to_string(::getpid()));
   fs::create_directories(dir);

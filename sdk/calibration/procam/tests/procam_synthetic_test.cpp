@@ -176,6 +176,25 @@ TEST(ProcamSynthetic, TooFewUsableViewsIsAClearError) {
   }
 }
 
+// A view whose nodes are consistently wrong (the whole grid decoded three stripes off: one
+// homography still maps the board to them, so the lift keeps them) cannot fit the rig the other
+// views agree on; the outlier rounds take its nodes and the view must then leave with a reason
+// instead of reaching cv::stereoCalibrate with too few points (it threw on an empty view).
+TEST(ProcamSynthetic, ViewLosingItsNodesToOutlierRemovalIsSkipped) {
+  const RigCalibration rig = known_rig();
+  const ProcamCalibrationOptions options = synthetic_options();
+  Synthetic s = observe(rig, options.board, 0.2, 0.0);
+  ProcamViewObservations& bad = s.views.back();
+  bad.nodes.resize(40);
+  for (ProcamNode& n : bad.nodes) n.prj_px.x += 3 * 29.0;
+  const ProcamCalibration cal = calibrate_procam(s.views, rig.camera.image_size, options);
+  ASSERT_EQ(cal.skipped.size(), 1u) << cal.summary();
+  EXPECT_EQ(cal.skipped[0].id, bad.id);
+  EXPECT_NE(cal.skipped[0].reason.find("after outlier removal"), std::string::npos) << cal.skipped[0].reason;
+  EXPECT_EQ(cal.views.size(), 7u);
+  expect_close(cal.rig, rig, 0.02, 30.0, 0.02, 1.0);
+}
+
 TEST(ProcamOptions, CheckNamesTheField) {
   ProcamCalibrationOptions options = synthetic_options();
   EXPECT_NO_THROW(options.check());

@@ -3,8 +3,12 @@
 //
 //   gridlight_procam_evaluate [DATA_DIR] [VIEWS] [name=value ...]
 //
-// name=value overrides options (sigma, points, white, window, mad, rounds, k, square); loo=1
-// also calibrates once per left-out view, to show how well these views fix each parameter.
+// name=value overrides options (sigma, points, white, window, mad, rounds, k, square, corners,
+// homography); loo=1 also calibrates once per left-out view, to show how well these views fix
+// each parameter; refnodes=1 replaces our decoded nodes by the reference's own correspondences
+// (camImgPts, prjImgPts, with our checkerboard corners), which tells the solver's part of a
+// difference from the node detection's.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -24,7 +28,7 @@ int main(int argc, char** argv) {
   options.board = info.board;
   options.projector_size = info.projector_size;
   options.canvas_size = cropped_canvas_size(info.projector_size);
-  bool leave_one_out = false;
+  bool leave_one_out = false, reference_nodes = false;
   // Option overrides for studying the method: name=value after the data folder and view list.
   for (int a = 3; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -42,13 +46,36 @@ int main(int argc, char** argv) {
     else if (key == "square") options.board.square_size = value;
     else if (key == "loo") leave_one_out = value != 0.0;
     else if (key == "corners") options.refine_with_corners = value != 0.0;
+    else if (key == "homography") options.homography_threshold_px = value;
+    else if (key == "refnodes") reference_nodes = value != 0.0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
-  const ProcamCalibration cal = calibrate_procam(load_procam_views(dir, ids), options,
-      [](const ProcamViewObservations& o, const std::string& reason) {
-        std::printf("view %02d: %zu corners, %d nodes decoded %s\n", o.id, o.corners.size(), o.decoded_nodes,
-                    reason.c_str());
-      });
+  auto progress = [](const ProcamViewObservations& o, const std::string& reason) {
+    std::printf("view %02d: %zu corners, %d nodes decoded %s\n", o.id, o.corners.size(), o.decoded_nodes,
+                reason.c_str());
+  };
+  // The reference's own correspondences per view of its `sets` (views 1-8 of rig-a).
+  const std::vector<std::vector<ProcamNode>> ref_nodes = rig_a_check::reference_nodes(dir);
+  std::vector<std::vector<cv::Point2f>> ref_corners;  // our corners in the reference's views
+  for (int k = 0; k < static_cast<int>(ref_nodes.size()); ++k) {
+    ref_corners.push_back(find_board_corners(load_procam_views(dir, {k + 1})[0].white, info.board));
+  }
+  ProcamCalibration cal;
+  if (reference_nodes) {
+    std::vector<ProcamViewObservations> observations;
+    for (size_t k = 0; k < ref_nodes.size(); ++k) {
+      ProcamViewObservations o;
+      o.id = static_cast<int>(k) + 1;
+      o.corners = ref_corners[k];
+      o.nodes = ref_nodes[k];
+      o.decoded_nodes = static_cast<int>(o.nodes.size());
+      progress(o, o.corners.empty() ? "no checkerboard" : "");
+      if (!o.corners.empty()) observations.push_back(std::move(o));
+    }
+    cal = calibrate_procam(observations, info.camera_size, options);
+  } else {
+    cal = calibrate_procam(load_procam_views(dir, ids), options, progress);
+  }
   std::printf("%s\n%s\n", cal.summary().c_str(), cal.timings.summary().c_str());
   for (const ProcamViewErrors& v : cal.views) {
     std::printf("view %02d board %.3f cam %.3f prj %.3f stereo %.3f nodes %d/%d/%d\n", v.id, v.board_rms_px,
@@ -89,6 +116,21 @@ int main(int argc, char** argv) {
   }
   const double scale = rig_a_check::scale_to_reference(dir, ours);
   std::printf("scale: our reconstruction / the reference's = %.4f\n", scale);
+  // Where the reference's scale comes from: its final camera and board poses put the printed
+  // checkerboard on the detected corners only with squares of this size.
+  std::printf("checkerboard square the reference's own model implies (board %.1f mm):", options.board.square_size);
+  std::vector<double> implied;
+  for (size_t k = 0; k < ref_corners.size(); ++k) {
+    if (ref_corners[k].empty()) continue;
+    double rms_px = 0.0;
+    const rig_a_check::ReferencePose pose = rig_a_check::reference_pose(dir, static_cast<int>(k));
+    implied.push_back(rig_a_check::reference_square_size(pose, info.board, ref_corners[k], &rms_px));
+    const double stated_px = rig_a_check::reference_corner_rms(pose, info.board, ref_corners[k], info.board.square_size);
+    std::printf(" %.2f (%.2f px; %.2f px at %.0f)", implied.back(), rms_px, stated_px, info.board.square_size);
+  }
+  std::sort(implied.begin(), implied.end());
+  const double implied_square = implied.empty() ? 0.0 : implied[implied.size() / 2];
+  std::printf("; median %.2f mm\n", implied_square);
 
   // Issue 9's bars, one line each.
   // Two-sided bars compare |value| with the limit; one-sided ones (errors, "as good as") value.

@@ -162,6 +162,10 @@ struct ProcamCalibration {
 using ProcamProgress =
     std::function<void(const ProcamViewObservations& observations, const std::string& skipped_reason)>;
 
+// Stage 1 alone: the board's inner corners in a white-light image (BGR or grey), in
+// BoardSpec::corner_points() order and oriented from the dark end; empty when not found.
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const BoardSpec& board);
+
 // Stages 1 and 3 for one view: finds the board and decodes the grid. Returns the reason the view
 // cannot be used (empty when it can).
 std::string observe_procam_view(const ProcamViewImages& images, const GridDecoder& decoder,
