@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "cpu_dispatch.hpp"
 #include "subpixel_sums.hpp"
 #include "surf_geometry.hpp"
 
@@ -203,6 +204,7 @@ void describe_range(const IntegralImage& ii, const std::vector<cv::KeyPoint>& ke
 
 }  // namespace
 
+GRIDLIGHT_SURF_CLONES_FLATTEN
 void describe_keypoints(const IntegralImage& ii, const std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
                         std::size_t end, bool extended, bool upright, const BoxImages& boxes, cv::Mat& descriptors) {
   if (extended)
@@ -211,6 +213,7 @@ void describe_keypoints(const IntegralImage& ii, const std::vector<cv::KeyPoint>
     describe_range<false>(ii, keypoints, begin, end, upright, boxes, descriptors);
 }
 
+GRIDLIGHT_SURF_CLONES
 void prepare_box_images(const IntegralImage& ii, const std::vector<cv::KeyPoint>& keypoints, BoxImages& out) {
   // An image costs about as much as describing this many keypoints with the integral image.
   constexpr int kWorthwhile = 128;

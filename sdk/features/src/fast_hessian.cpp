@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "cpu_dispatch.hpp"
 #include "parallel.hpp"
 
 #if defined(__SSE2__)
@@ -65,12 +66,6 @@ float hessian_at(const IntegralImage& ii, const FilterShape& f, int x, int y, fl
 // centre column and is written so that GCC vectorises it (independent iterations, no branches).
 // Most of the detector's time is here: on x86-64 with GCC an AVX2 clone (8 lanes instead of SSE2's
 // 4) is chosen at run time where the CPU has it; the build itself stays baseline x86-64.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define GRIDLIGHT_SURF_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define GRIDLIGHT_SURF_CLONES
-#endif
-
 GRIDLIGHT_SURF_CLONES
 void hessian_rows(const IntegralImage& ii, const FilterShape& f, int y_begin, int y_end, float* map) {
   const int width = ii.width;
@@ -240,6 +235,7 @@ inline int count_trailing_zeros(unsigned mask) {  // mask != 0
 }
 
 // Maxima of inner `layer` in rows [y_begin, y_end), appended in row-major order.
+GRIDLIGHT_SURF_CLONES_FLATTEN
 void find_maxima(const OctaveContext& ctx, int layer, int y_begin, int y_end, std::vector<cv::KeyPoint>& out) {
   const IntegralImage& ii = *ctx.ii;
   const int width = ii.width;

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 
+#include "cpu_dispatch.hpp"
 #include "subpixel_sums.hpp"
 #include "surf_geometry.hpp"
 
@@ -176,6 +177,7 @@ float orientation_of(const IntegralImage& ii, const cv::KeyPoint& kp) {
 
 }  // namespace
 
+GRIDLIGHT_SURF_CLONES_FLATTEN
 void assign_orientations(const IntegralImage& ii, std::vector<cv::KeyPoint>& keypoints, std::size_t begin,
                          std::size_t end) {
   for (std::size_t k = begin; k < end; ++k) {
