@@ -22,6 +22,9 @@ void GridDecoderOptions::check() const {
     if (!ok) throw InvalidArgument(std::string("GridDecoderOptions: ") + what);
   };
   require(ridge_sigma_px >= 0.5 && ridge_sigma_px <= 5.0, "ridge_sigma_px must be in [0.5, 5]");
+  require(wide_ridge_sigma_px == 0.0 || (wide_ridge_sigma_px > ridge_sigma_px && wide_ridge_sigma_px <= 6.0),
+          "wide_ridge_sigma_px must be 0 (off) or in (ridge_sigma_px, 6]");
+  require(wide_ridge_ratio >= 1.0, "wide_ridge_ratio must be >= 1");
   require(min_ridge_strength >= 0.0, "min_ridge_strength must be >= 0");
   require(relative_ridge_strength >= 0.0 && relative_ridge_strength < 1.0, "relative_ridge_strength must be in [0, 1)");
   require(local_window_px >= 3, "local_window_px must be >= 3");
@@ -91,7 +94,11 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   }
 
   detail::RidgeImages vertical_ridges, horizontal_ridges;
-  detail::compute_ridges(frame, mask, options.ridge_sigma_px, vertical_ridges, horizontal_ridges);
+  // The coarse scale also fires on some print and texture edges; only with a rig does the
+  // epipolar test police the labels of the extra stripes (without one, rig-a view 06 got 4 more
+  // nodes tens of pixels off their epipolar lines), so it is used with a rig only.
+  detail::compute_ridges(frame, mask, options.ridge_sigma_px, vertical_ridges, horizontal_ridges,
+                         rig ? options.wide_ridge_sigma_px : 0.0, options.wide_ridge_ratio);
   timer.lap(result.timings, "ridges");
 
   detail::StripeDetectionParams sp;
@@ -217,6 +224,15 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   // Two claims of one (col, row) within a couple of pixels are the same crossing seen through two
   // overlapping pieces of a stripe: merged. Claims far apart contradict each other: dropped.
   int duplicates = 0;
+  // Epipolar distance of each claim (rig only), to settle contradicting claims below.
+  std::vector<double> node_epipolar(nodes.size(), 0.0);
+  if (rig) {
+    std::vector<cv::Point2d> cam, prj;
+    for (const GridNode& n : nodes) cam.push_back(n.cam_px), prj.push_back(n.prj_px);
+    const std::vector<cv::Point2d> cam_u = undistort_pixels(rig->camera, cam);
+    const std::vector<cv::Point2d> prj_u = undistort_pixels(rig->projector, prj);
+    for (size_t k = 0; k < nodes.size(); ++k) node_epipolar[k] = epipolar_distance(fundamental, cam_u[k], prj_u[k]);
+  }
   std::vector<GridNode> unique;
   std::vector<std::vector<int>> unique_candidates;
   std::map<std::pair<int, int>, std::vector<int>> groups;
@@ -232,11 +248,33 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
       unique_candidates.push_back(sources);
       continue;
     }
+    auto close_together = [&](const std::vector<int>& members) {
+      cv::Point2d m(0, 0);
+      for (int k : members) m += nodes[k].cam_px;
+      m *= 1.0 / members.size();
+      bool together = true;
+      for (int k : members) together &= cv::norm(nodes[k].cam_px - m) <= 2.0;
+      return together;
+    };
+    bool close = close_together(group);
+    if (!close && rig) {
+      // With a rig, claims off their epipolar lines are the wrong ones: the others stand.
+      std::vector<int> on_line;
+      for (int k : group) {
+        const bool four_arms = !options.require_four_arms || topo.crossings[node_candidate[k]].four_arms;
+        const double limit = four_arms ? options.max_epipolar_px : options.three_arm_max_epipolar_px;
+        if (node_epipolar[k] <= limit) on_line.push_back(k);
+        else set_fate(k, CandidateFate::kDuplicate);
+      }
+      if (!on_line.empty() && close_together(on_line)) {
+        duplicates += static_cast<int>(group.size() - on_line.size());
+        group = on_line;
+        close = true;
+      }
+    }
     cv::Point2d mean(0, 0);
     for (int k : group) mean += nodes[k].cam_px;
     mean *= 1.0 / group.size();
-    bool close = true;
-    for (int k : group) close &= cv::norm(nodes[k].cam_px - mean) <= 2.0;
     if (!close) {
       duplicates += static_cast<int>(group.size());
       for (int k : group) set_fate(k, CandidateFate::kDuplicate);

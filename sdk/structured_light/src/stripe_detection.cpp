@@ -100,7 +100,7 @@ bool StripeCurve::across_at(float along, float extend, float& across) const {
 }
 
 void compute_ridges(const cv::Mat& bgr, const cv::Mat& mask, double sigma, RidgeImages& vertical,
-                    RidgeImages& horizontal_transposed) {
+                    RidgeImages& horizontal_transposed, double wide_sigma, double wide_ratio) {
   cv::Mat channels[3];
   cv::split(bgr, channels);
   cv::Mat brightest;
@@ -114,22 +114,71 @@ void compute_ridges(const cv::Mat& bgr, const cv::Mat& mask, double sigma, Ridge
   cv::Mat ixx, iyy;
   cv::sepFilter2D(gray, ixx, CV_32F, g2, g, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
   cv::sepFilter2D(gray, iyy, CV_32F, g, g2, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
+  cv::Mat across_v = -ixx, along_v = cv::abs(iyy);
+  cv::Mat across_h = -iyy, along_h = cv::abs(ixx);
+
+  // A stripe much wider than the fine scale (a near surface, defocus) has a flat top: the fine
+  // second derivative nearly vanishes at its centre and peaks at its two edges instead. The
+  // coarse scale takes over there; the ratio keeps ordinary stripes on the fine, more precise one.
+  // A family's along-stripe curvature comes from the same scale as its across one, so the
+  // anisotropy test compares like with like.
+  cv::Mat wide_v, wide_h;
+  if (wide_sigma > 0.0) {
+    cv::Mat gw, g2w, ixx_w, iyy_w;
+    gaussian_kernels(wide_sigma, gw, g2w);
+    cv::sepFilter2D(gray, ixx_w, CV_32F, g2w, gw, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
+    cv::sepFilter2D(gray, iyy_w, CV_32F, gw, g2w, cv::Point(-1, -1), 0.0, cv::BORDER_REFLECT);
+    // The scale is chosen per neighbourhood (the strongest response of each scale within a few
+    // pixels), not per pixel: a stripe's profile must come from one scale for the non-maximum
+    // suppression and the sub-pixel fit across it to make sense.
+    const float ratio = static_cast<float>(wide_ratio);
+    const int reach = 2 * static_cast<int>(std::ceil(wide_sigma)) + 1;
+    const cv::Mat box_x = cv::getStructuringElement(cv::MORPH_RECT, {2 * reach + 1, 1});
+    const cv::Mat box_y = cv::getStructuringElement(cv::MORPH_RECT, {1, 2 * reach + 1});
+    cv::Mat peak_fv, peak_wv, peak_fh, peak_wh;
+    cv::dilate(across_v, peak_fv, box_x);
+    cv::dilate(-ixx_w, peak_wv, box_x);
+    cv::dilate(across_h, peak_fh, box_y);
+    cv::dilate(-iyy_w, peak_wh, box_y);
+    wide_v = cv::Mat::zeros(gray.size(), CV_8U);
+    wide_h = cv::Mat::zeros(gray.size(), CV_8U);
+    for (int y = 0; y < gray.rows; ++y) {
+      const float* wx = ixx_w.ptr<float>(y);
+      const float* wy = iyy_w.ptr<float>(y);
+      const float* pfv = peak_fv.ptr<float>(y);
+      const float* pwv = peak_wv.ptr<float>(y);
+      const float* pfh = peak_fh.ptr<float>(y);
+      const float* pwh = peak_wh.ptr<float>(y);
+      float* av = across_v.ptr<float>(y);
+      float* lv = along_v.ptr<float>(y);
+      float* ah = across_h.ptr<float>(y);
+      float* lh = along_h.ptr<float>(y);
+      uchar* mv = wide_v.ptr<uchar>(y);
+      uchar* mh = wide_h.ptr<uchar>(y);
+      for (int x = 0; x < gray.cols; ++x) {
+        if (pwv[x] > 0.0f && pwv[x] > ratio * std::max(0.0f, pfv[x])) av[x] = -wx[x], lv[x] = std::abs(wy[x]), mv[x] = 1;
+        if (pwh[x] > 0.0f && pwh[x] > ratio * std::max(0.0f, pfh[x])) ah[x] = -wy[x], lh[x] = std::abs(wx[x]), mh[x] = 1;
+      }
+    }
+  }
 
   cv::Mat smooth;
   cv::GaussianBlur(gray, smooth, cv::Size(3, 3), 0.7);
   vertical.gray = smooth;
   cv::transpose(smooth, horizontal_transposed.gray);
-  vertical.across = -ixx;
-  vertical.along = cv::abs(iyy);
+  vertical.across = across_v;
+  vertical.along = along_v;
   vertical.bgr = bgr;
   vertical.mask = mask;
+  vertical.wide = wide_v;
 
-  cv::Mat across_h = -iyy, along_h = cv::abs(ixx);
   cv::transpose(across_h, horizontal_transposed.across);
   cv::transpose(along_h, horizontal_transposed.along);
   cv::transpose(bgr, horizontal_transposed.bgr);
   if (!mask.empty()) cv::transpose(mask, horizontal_transposed.mask);
   else horizontal_transposed.mask.release();
+  if (!wide_h.empty()) cv::transpose(wide_h, horizontal_transposed.wide);
+  else horizontal_transposed.wide.release();
 }
 
 std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeDetectionParams& params,
@@ -142,7 +191,7 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
   std::vector<OpenCurve> open;
   std::vector<int> owner(width + 4, -1);  // curve last seen near each column
   int samples_found = 0;
-  const int off = params.background_offset;
+  const int base_off = params.background_offset;
 
   for (int y = 0; y < height; ++y) {
     const float* r = across.ptr<float>(y);
@@ -151,6 +200,7 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
     const float* g = ridges.gray.ptr<float>(y);
     const uchar* m = ridges.mask.empty() ? nullptr : ridges.mask.ptr<uchar>(y);
     const cv::Vec3b* px = ridges.bgr.ptr<cv::Vec3b>(y);
+    const uchar* wide = ridges.wide.empty() ? nullptr : ridges.wide.ptr<uchar>(y);
     for (int x = 1; x < width - 1; ++x) {
       const float v = r[x];
       if (v <= params.min_strength) continue;
@@ -158,6 +208,10 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       if (v < params.relative_strength * lm[x]) continue;
       if (v < params.anisotropy * a[x]) continue;
       if (m && !m[x]) continue;
+      // A wide stripe reads its background and integrates its colour further out.
+      const bool is_wide = wide && wide[x];
+      const int off = is_wide ? 2 * base_off - 1 : base_off;
+      const int half = is_wide ? 3 : 2;
       const float side = std::max(g[std::max(0, x - off)], g[std::min(width - 1, x + off)]);
       if (g[x] - side < params.symmetry * v) continue;
       const float denom = r[x - 1] - 2.0f * v + r[x + 1];
@@ -175,11 +229,13 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       const cv::Vec3b left = px[std::max(0, x - off - 1)];
       const cv::Vec3b right = px[std::min(width - 1, x + off + 1)];
       cv::Vec3f sum(0, 0, 0);
-      for (int dx = -2; dx <= 2; ++dx) {
+      for (int dx = -half; dx <= half; ++dx) {
         const cv::Vec3b c = px[std::clamp(x + dx, 0, width - 1)];
         sum += cv::Vec3f(c[0], c[1], c[2]);
       }
-      for (int k = 0; k < 3; ++k) s.colour[k] = sum[k] - 5.0f * std::min(left[k], right[k]);
+      // Scaled to the 5-px integral so chroma thresholds hold at both scales.
+      const float n_px = 2.0f * half + 1.0f;
+      for (int k = 0; k < 3; ++k) s.colour[k] = (sum[k] - n_px * std::min(left[k], right[k])) * (5.0f / n_px);
       ++samples_found;
 
       // Link to the open curve whose prediction is closest.

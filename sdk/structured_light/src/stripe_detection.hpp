@@ -35,6 +35,9 @@ struct RidgeImages {
   cv::Mat gray;    // CV_32F brightness max(B,G,R), lightly smoothed, same orientation
   cv::Mat bgr;     // CV_8UC3 frame, in the same orientation
   cv::Mat mask;    // CV_8UC1 or empty
+  // CV_8UC1, non-zero where the wide scale's response wins (stripes a few times wider than the
+  // fine scale expects: close surfaces, defocus); empty when only one scale was computed.
+  cv::Mat wide;
 };
 
 struct StripeDetectionParams {
@@ -55,8 +58,10 @@ struct StripeDetectionParams {
 // Ridge images for both families from a BGR frame: vertical stripes use d2/dx2 and horizontal
 // stripes d2/dy2; the horizontal family's images are transposed so both are detected as
 // "vertical" by detect_stripes.
+// `wide_sigma` > 0 adds a second, coarser scale: where its scale-normalised response exceeds
+// `wide_ratio` times the fine one, the coarse response is used (see RidgeImages::wide).
 void compute_ridges(const cv::Mat& bgr, const cv::Mat& mask, double sigma, RidgeImages& vertical,
-                    RidgeImages& horizontal_transposed);
+                    RidgeImages& horizontal_transposed, double wide_sigma = 0.0, double wide_ratio = 1.5);
 
 // Curves of stripes running along the image's y axis (use the transposed images for horizontal
 // stripes; the curve coordinates are then in the transposed frame: along = x, across = y).

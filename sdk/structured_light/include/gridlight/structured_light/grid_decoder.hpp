@@ -50,6 +50,11 @@ namespace gridlight {
 
 struct GridDecoderOptions {
   double ridge_sigma_px = 1.0;        // Gaussian scale of the ridge filter (stripes ~2-4 px wide)
+  // Rig only: a second, coarser scale for stripes too wide for the first (near surfaces,
+  // defocus: 5-8 px), used where its strongest response nearby exceeds wide_ridge_ratio times
+  // the fine one's. 0 disables it. Without a rig it is off (nothing would police its extra labels).
+  double wide_ridge_sigma_px = 2.0;
+  double wide_ridge_ratio = 1.8;
   double min_ridge_strength = 1.5;    // 8-bit levels (scale-normalised second derivative)
   double relative_ridge_strength = 0.12;  // ... and this fraction of the strongest ridge nearby
   int local_window_px = 31;           // neighbourhood of "nearby" above
