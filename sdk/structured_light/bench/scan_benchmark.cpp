@@ -47,9 +47,9 @@ const Setup& synthetic_setup() {
   return setup;
 }
 
-void scan_loop(benchmark::State& state, const Setup& s) {
+void scan_loop(benchmark::State& state, const Setup& s, const ScanOptions& options = {}) {
   cv::setNumThreads(1);
-  const Scanner scanner(s.pattern, s.rig);
+  const Scanner scanner(s.pattern, s.rig, options);
   ScanResult result;
   for (auto _ : state) {
     result = scanner.scan(s.frame);
@@ -62,6 +62,15 @@ void scan_loop(benchmark::State& state, const Setup& s) {
 
 void BM_ScanSynthetic640x480(benchmark::State& state) { scan_loop(state, synthetic_setup()); }
 BENCHMARK(BM_ScanSynthetic640x480)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+// Peer measured in the same run: without the coarse ridge scale and the epipolar set decoding
+// (the decoder before they were added), so their cost reads as a ratio on a loaded machine.
+void BM_ScanSynthetic640x480_FineScaleOnly(benchmark::State& state) {
+  ScanOptions o;
+  o.decoder.wide_ridge_sigma_px = 0.0;
+  o.decoder.epipolar_decoding = false;
+  scan_loop(state, synthetic_setup(), o);
+}
+BENCHMARK(BM_ScanSynthetic640x480_FineScaleOnly)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_ScanRigAView07(benchmark::State& state) {
   static const Setup setup = [] {
