@@ -7,7 +7,8 @@
 // homography); loo=1 also calibrates once per left-out view, to show how well these views fix
 // each parameter; refnodes=1 replaces our decoded nodes by the reference's own correspondences
 // (camImgPts, prjImgPts, with our checkerboard corners), which tells the solver's part of a
-// difference from the node detection's.
+// difference from the node detection's; refsubset=1 keeps only those of our decoded nodes that
+// the reference kept too (our positions, its selection).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -28,7 +29,7 @@ int main(int argc, char** argv) {
   options.board = info.board;
   options.projector_size = info.projector_size;
   options.canvas_size = cropped_canvas_size(info.projector_size);
-  bool leave_one_out = false, reference_nodes = false;
+  bool leave_one_out = false, reference_nodes = false, reference_subset = false;
   // Option overrides for studying the method: name=value after the data folder and view list.
   for (int a = 3; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
     else if (key == "corners") options.refine_with_corners = value != 0.0;
     else if (key == "homography") options.homography_threshold_px = value;
     else if (key == "refnodes") reference_nodes = value != 0.0;
+    else if (key == "refsubset") reference_subset = value != 0.0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
   auto progress = [](const ProcamViewObservations& o, const std::string& reason) {
@@ -71,6 +73,30 @@ int main(int argc, char** argv) {
       o.decoded_nodes = static_cast<int>(o.nodes.size());
       progress(o, o.corners.empty() ? "no checkerboard" : "");
       if (!o.corners.empty()) observations.push_back(std::move(o));
+    }
+    cal = calibrate_procam(observations, info.camera_size, options);
+  } else if (reference_subset) {
+    // Our decoded nodes, but only those the reference kept (same projector pixel, views 1-8):
+    // our node positions with the reference's node selection.
+    const GridDecoder decoder(make_pattern(options.projector_size, options.canvas_size), options.decoder);
+    std::vector<ProcamViewObservations> observations;
+    for (const ProcamViewImages& images : load_procam_views(dir, ids)) {
+      ProcamViewObservations o;
+      const std::string reason = observe_procam_view(images, decoder, options, o);
+      const size_t k = static_cast<size_t>(images.id - 1);
+      std::vector<ProcamNode> kept;
+      for (const ProcamNode& n : o.nodes) {
+        if (k >= ref_nodes.size()) break;
+        for (const ProcamNode& r : ref_nodes[k]) {
+          if (cv::norm(r.prj_px - n.prj_px) < 0.5) {
+            kept.push_back(n);
+            break;
+          }
+        }
+      }
+      o.nodes = std::move(kept);
+      progress(o, reason);
+      if (reason.empty()) observations.push_back(std::move(o));
     }
     cal = calibrate_procam(observations, info.camera_size, options);
   } else {
