@@ -4,8 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "gridlight/sim/scene_file.hpp"
 #include "gridlight/structured_light/scanner.hpp"
+#include "synthetic_scenes.hpp"
 #include "synthetic_truth.hpp"
 
 namespace gridlight {
@@ -56,6 +60,36 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
     EXPECT_LE(s.median_error_mm, 0.5) << "scene " << k;
     EXPECT_GT(s.median_depth_mm, 900.0) << "scene " << k;
   }
+}
+
+// The tracking issue's scene: the textured Lee Perry-Smith head before the textured graf plane,
+// dense 1280x800 pattern, room light nearly off. The skin texture dims and tints the stripes and
+// the near head widens them to 5-7 px; before the coarse ridge scale and the epipolar set
+// decoding the scanner decoded 68 nodes here, none on the head (docs/structured_light.md).
+TEST(SyntheticTest, TexturedHeadScene) {
+  const LoadedRig rig = sim::default_rig();
+  const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
+  const Scanner scanner(pattern, rig.rig);
+  const synthetic::SweepScene head = synthetic::head_scene(GRIDLIGHT_DATA_DIR);
+  const sim::VirtualRig vr(rig.rig, head.scene, head.options);
+  const sim::RenderedFrame frame = vr.render(render_pattern(pattern), {}, 2000000);
+  const ScanResult result = scanner.scan(frame.image);
+  const synthetic::TruthScore s = synthetic::score(result, frame, pattern);
+  int on_head = 0;
+  for (const GridNode& n : result.nodes) {
+    const cv::Point p(static_cast<int>(std::lround(n.cam_px.x)), static_cast<int>(std::lround(n.cam_px.y)));
+    if (cv::Rect(0, 0, frame.truth.surface_id.cols, frame.truth.surface_id.rows).contains(p))
+      on_head += frame.truth.surface_id.at<int>(p) == 1;
+  }
+  std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
+              s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
+  ASSERT_GT(s.visible, 250);
+  // Measured: 206 decoded, 206 correct, 205 of 284 visible found (72%), 49 on the head itself.
+  EXPECT_GE(s.decoded, 185);
+  EXPECT_GE(on_head, 40);
+  EXPECT_GE(s.correct, 0.995 * s.decoded);
+  EXPECT_GE(s.visible_decoded, 0.65 * s.visible);
+  EXPECT_LE(s.median_error_mm, 0.5);
 }
 
 }  // namespace

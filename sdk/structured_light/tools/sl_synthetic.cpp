@@ -4,6 +4,7 @@
 //
 //   gridlight_sl_synthetic [SWEEP_SCENES (default 20)] [DATA_DIR]
 
+#include <cmath>
 #include <cstdio>
 
 #include <opencv2/imgcodecs.hpp>
@@ -55,6 +56,22 @@ int main(int argc, char** argv) {
     const sim::RenderedFrame frame = vr.render(image, {}, 2000000);
     const ScanResult r = scanner.scan(frame.image);
     report("textured head", synthetic::score(r, frame, pattern), r);
+    // Peer: the decoder without the coarse ridge scale and the epipolar set decoding.
+    ScanOptions fine;
+    fine.decoder.wide_ridge_sigma_px = 0.0;
+    fine.decoder.epipolar_decoding = false;
+    const ScanResult rf = Scanner(pattern, rig.rig, fine).scan(frame.image);
+    report("textured head (fine only)", synthetic::score(rf, frame, pattern), rf);
+    auto on_head = [&](const ScanResult& res) {
+      int n = 0;
+      for (const GridNode& node : res.nodes) {
+        const cv::Point p(static_cast<int>(std::lround(node.cam_px.x)), static_cast<int>(std::lround(node.cam_px.y)));
+        if (cv::Rect(0, 0, frame.truth.surface_id.cols, frame.truth.surface_id.rows).contains(p))
+          n += frame.truth.surface_id.at<int>(p) == 1;
+      }
+      return n;
+    };
+    std::printf("textured head: %d nodes on the head itself (fine only: %d)\n", on_head(r), on_head(rf));
     if (!debug_dir.empty()) {
       cv::imwrite(debug_dir + "/synthetic_head.png", frame.image);
       cv::imwrite(debug_dir + "/synthetic_head_debug.png", draw_scan_debug(frame.image, r, pattern));
