@@ -169,12 +169,16 @@ TEST_F(RigA, ScansAsWellAsTheReference) {
   EXPECT_NEAR(c_ours.radius / c_ref.radius, scale_to_reference(), 0.02);
 }
 
-// Our checkerboard corners of views 1-8 (the reference's `sets`, in its order).
-std::vector<std::vector<cv::Point2f>> reference_view_corners(const BoardSpec& board) {
-  std::vector<std::vector<cv::Point2f>> corners;
-  for (const ProcamViewImages& v : load_procam_views(kRigA, {1, 2, 3, 4, 5, 6, 7, 8})) {
-    corners.push_back(find_board_corners(v.white, board));
-  }
+// Our checkerboard corners of views 1-8 (the reference's `sets`, in its order), for rig-a's board.
+// Found once: the detector is most of these tests' time.
+const std::vector<std::vector<cv::Point2f>>& reference_view_corners() {
+  static const std::vector<std::vector<cv::Point2f>> corners = [] {
+    std::vector<std::vector<cv::Point2f>> found;
+    for (const ProcamViewImages& v : load_procam_views(kRigA, {1, 2, 3, 4, 5, 6, 7, 8})) {
+      found.push_back(find_board_corners(v.white, rig_a_options().board));
+    }
+    return found;
+  }();
   return corners;
 }
 
@@ -185,7 +189,7 @@ TEST_F(RigA, ReferenceRestsOnSmallerSquaresThanCalibInfoStates) {
   // at 0.28-0.47 px RMS, and 8.4-11.2 px RMS at 24 mm. This also checks our corners and the
   // file's 1-based pixels: half a pixel off would show here.
   const BoardSpec board = rig_a_options().board;
-  const auto corners = reference_view_corners(board);
+  const auto& corners = reference_view_corners();
   for (int k = 0; k < 8; ++k) {
     ASSERT_EQ(corners[static_cast<size_t>(k)].size(), 54u) << "view " << k + 1;
     const rig_a_check::ReferencePose pose = rig_a_check::reference_pose(kRigA, k);
@@ -209,7 +213,7 @@ TEST_F(RigA, SolverReproducesTheReferenceFromItsOwnCorrespondences) {
   // differences of our default calibration come from which nodes it uses and its model choices
   // (docs/calibration.md), not from pixel conventions or the solver.
   ProcamCalibrationOptions options = rig_a_options();
-  const auto corners = reference_view_corners(options.board);
+  const auto& corners = reference_view_corners();
   const auto nodes = rig_a_check::reference_nodes(kRigA);
   ASSERT_EQ(nodes.size(), 8u);
   std::vector<ProcamViewObservations> observations;
