@@ -23,7 +23,7 @@
 //  6. stereo     cv::stereoCalibrate on (board point, camera pixel, projector pixel) starting
 //                from both intrinsics, refining all of them and the extrinsics together; nodes
 //                whose reprojection error is an outlier (median + k * MAD, in either device) are
-//                dropped and the refinement repeated.
+//                dropped and the refinement repeated; a view left with too few nodes is skipped.
 //  7. bundle     A bundle adjustment of everything above plus every board point, each held near
 //                where it was lifted by a prior (a real board is not flat to the millimetre; the
 //                reference tool does the same). With refine_board_points off, it only polishes
