@@ -3,7 +3,7 @@
 //
 // Pipeline (each stage is timed in ScanResult::timings):
 //  1. ridges     Brightness = max(B,G,R); Gaussian second derivatives d2/dx2 and d2/dy2 at the
-//                stripe scale. A vertical stripe is a ridge across x, a horizontal one across y,
+//                stripe scale (with a rig, a second coarser scale where stripes are too wide). A vertical stripe is a ridge across x, a horizontal one across y,
 //                so the two families separate by filter direction, not by colour. Replaces the
 //                thesis' adaptive threshold + thinning: thinning is slow (iterative), merges both
 //                directions into one skeleton that must be untangled again, and leaves spurs at
@@ -34,9 +34,14 @@
 //                thesis' window decoding, Hamming amendment and neighbour consistency done once
 //                per set of stripes instead of per node: a single wrong colour no longer
 //                mislabels a node, it is outvoted (and counted as amended).
+//  5b. epipolar decoding (rig only) Every crossing of a stripe with a stripe of the other family
+//                whose index is known says, through its epipolar line, which index the stripe
+//                must have. Sets the colour code could not decode (1-3 stripes, misread colours)
+//                are decoded, and sets whose offset their crossings contradict (typically a set
+//                joined across an occlusion edge with a wrong step) re-decoded, per stripe first,
+//                at the offset the lines agree on, when the set's own colours do not contradict it.
 //  6. epipolar   With a rig, nodes farther than max_epipolar_px from their epipolar line are
-//                rejected. (No re-decoding at the offset the epipolar geometry would prefer yet:
-//                a wrong set offset is rejected, not repaired.)
+//                rejected; of two claims of one (col, row) far apart, the one off its line goes.
 
 #include <opencv2/core.hpp>
 
