@@ -54,6 +54,11 @@ gridlight_add_test(capi_test
   SOURCES tests/capi_test.cpp
   LINKS gridlight_capi)
 
+# Error cases of every entry point, and the inputs the fuzzers found (fuzz/regressions).
+gridlight_add_test(capi_errors_test
+  SOURCES tests/capi_errors_test.cpp
+  LINKS gridlight_capi)
+
 # The exported symbols must be exactly the committed list (abi/symbols.txt): adding one means
 # updating the list on purpose; removing one breaks apps.
 if(GRIDLIGHT_BUILD_TESTS)
@@ -79,7 +84,8 @@ gridlight_add_test(capi_session_test
   LINKS gridlight_capi gridlight_sim opencv_imgproc Threads::Threads)
 
 # libFuzzer targets over the C ABI, each run for GRIDLIGHT_FUZZ_SECONDS as a test, starting from
-# the committed seed corpus (new inputs go to a scratch folder, never into the repository).
+# the committed seed corpus and the inputs found before (fuzz/regressions; new inputs go to a
+# scratch folder, never into the repository). -timeout: an input that takes longer is a failure.
 set(GRIDLIGHT_FUZZ_SECONDS 60 CACHE STRING "How long each fuzz test runs")
 if(GRIDLIGHT_FUZZ)
   foreach(fuzzer rig_file_fuzzer frame_fuzzer)
@@ -90,8 +96,9 @@ if(GRIDLIGHT_FUZZ)
   endforeach()
   add_test(NAME fuzz_rig_file_loading_runs_clean
            COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
-                   sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
-                   ${CMAKE_CURRENT_BINARY_DIR}/fuzz-rig $<TARGET_FILE:rig_file_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/rig)
+                   sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\" \"$3\""
+                   ${CMAKE_CURRENT_BINARY_DIR}/fuzz-rig $<TARGET_FILE:rig_file_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/rig
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/rig)
   add_test(NAME fuzz_frame_ingestion_runs_clean
            COMMAND sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
                    ${CMAKE_CURRENT_BINARY_DIR}/fuzz-frame $<TARGET_FILE:frame_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/frame)
@@ -117,3 +124,9 @@ if(TARGET gridlight_platform_emulated_v4l2)
           opencv_imgproc)
   target_include_directories(capi_platform_camera_test PRIVATE src include)
 endif()
+
+# The C ABI's cost on a tracked frame: the same frames through gridlight::Session and
+# gridlight_session_track (never run by the tests; see docs/capi.md).
+gridlight_add_benchmark(capi_overhead_benchmark
+  SOURCES bench/capi_overhead_benchmark.cpp
+  LINKS gridlight_capi gridlight_tracking gridlight_sim gridlight_structured_light)

@@ -91,6 +91,79 @@ TEST_F(CApiRenderer, ArgumentsAreChecked) {
   EXPECT_EQ(gridlight_renderer_set_occluder(renderer_, nullptr), GRIDLIGHT_OK);  // clears
 }
 
+TEST_F(CApiRenderer, NullHandlesBuffersAndNonFiniteValuesAreRefused) {
+  const gridlight_intrinsics cam = camera();
+  std::vector<uint8_t> out(320 * 240 * 4);
+  EXPECT_EQ(gridlight_renderer_render(nullptr, &cam, &kIdentity, nullptr, out.data(), out.size(), 320 * 4, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &cam, &kIdentity, nullptr, nullptr, out.size(), 320 * 4, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &cam, nullptr, nullptr, out.data(), out.size(), 320 * 4, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &cam, &kIdentity, nullptr, out.data(), out.size(), -1, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &cam, &kIdentity, nullptr, out.data(), out.size(), 320 * 4, GRIDLIGHT_PIXEL_GRAY8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_intrinsics bad = cam;
+  bad.fx = NAN;
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &bad, &kIdentity, nullptr, out.data(), out.size(), 320 * 4, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  bad = cam;
+  bad.distortion_count = 2;
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &bad, &kIdentity, nullptr, out.data(), out.size(), 320 * 4, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  std::vector<uint8_t> bg(320 * 240 * 3);
+  const gridlight_image_view short_bg = {bg.data(), 320, 240, 320 * 3 - 1, GRIDLIGHT_PIXEL_BGR8, 0};
+  EXPECT_EQ(gridlight_renderer_render(renderer_, &cam, &kIdentity, &short_bg, out.data(), out.size(), 320 * 4, GRIDLIGHT_PIXEL_RGBA8),
+            GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+
+  int32_t id = 0;
+  EXPECT_EQ(gridlight_renderer_add_model(nullptr, "/x.obj", nullptr, &id), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_add_model(renderer_, nullptr, nullptr, &id), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_add_shape(nullptr, GRIDLIGHT_SHAPE_CUBE, 1.0, nullptr, &id), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_add_shape(renderer_, GRIDLIGHT_SHAPE_CUBE, NAN, nullptr, &id), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_add_shape(renderer_, GRIDLIGHT_SHAPE_GRID, 0.0, nullptr, &id), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  double nan_matrix[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  nan_matrix[7] = NAN;
+  EXPECT_EQ(gridlight_renderer_add_shape(renderer_, GRIDLIGHT_SHAPE_AXES, 1.0, nan_matrix, &id), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(gridlight_renderer_add_shape(renderer_, GRIDLIGHT_SHAPE_AXES, 1.0, nullptr, &id), GRIDLIGHT_OK) << last_error();
+  EXPECT_EQ(gridlight_renderer_set_transform(renderer_, id, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_set_transform(renderer_, id, nan_matrix), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_set_transform(nullptr, id, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  const double identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  EXPECT_EQ(gridlight_renderer_set_transform(renderer_, id + 1000, identity), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_renderer_set_transform(renderer_, id, identity), GRIDLIGHT_OK) << last_error();
+}
+
+TEST(CApiRendererCreate, StructSizesPlanesAndSamplesAreChecked) {
+  gridlight_renderer* r = reinterpret_cast<gridlight_renderer*>(0x1);
+  gridlight_renderer_options o = GRIDLIGHT_RENDERER_OPTIONS_INIT;
+  o.struct_size = 16;
+  EXPECT_EQ(gridlight_renderer_create(&o, &r), GRIDLIGHT_ERROR_STRUCT_SIZE);
+  EXPECT_EQ(r, nullptr);
+  struct Newer {
+    gridlight_renderer_options v1;
+    double future;
+  } newer{GRIDLIGHT_RENDERER_OPTIONS_INIT, 1.0};
+  newer.v1.struct_size = sizeof(Newer);
+  EXPECT_EQ(gridlight_renderer_create(&newer.v1, &r), GRIDLIGHT_ERROR_STRUCT_SIZE);
+  o = GRIDLIGHT_RENDERER_OPTIONS_INIT;
+  o.near_plane = NAN;
+  EXPECT_EQ(gridlight_renderer_create(&o, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  o = GRIDLIGHT_RENDERER_OPTIONS_INIT;
+  o.near_plane = 100;
+  o.far_plane = 10;
+  EXPECT_EQ(gridlight_renderer_create(&o, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  o = GRIDLIGHT_RENDERER_OPTIONS_INIT;
+  o.msaa_samples = 3;
+  EXPECT_EQ(gridlight_renderer_create(&o, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  o = GRIDLIGHT_RENDERER_OPTIONS_INIT;
+  o.width = -640;
+  o.height = 480;
+  EXPECT_EQ(gridlight_renderer_create(&o, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(r, nullptr);
+}
+
 TEST(CApiRendererCreate, OptionsAreChecked) {
   gridlight_renderer* r = nullptr;
   gridlight_renderer_options o = GRIDLIGHT_RENDERER_OPTIONS_INIT;

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <thread>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -157,6 +158,68 @@ TEST_F(CApiSession, BadFramesAndStructsAreRefused) {
   EXPECT_EQ(gridlight_session_track(session_, &g, &r), GRIDLIGHT_OK) << last_error();
   EXPECT_STRNE(gridlight_tracking_state_string(r.state), "unknown state");
   EXPECT_STRNE(gridlight_tracking_reason_string(r.reason), "unknown reason");
+}
+
+// The error cases that need a scan: bad output structs and paths for the scan handle, bad frames
+// once tracking runs, and failed rescans that must leave the map in place.
+TEST_F(CApiSession, ErrorsAfterAScanLeaveTheMapInPlace) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  gridlight_scan* scan = nullptr;
+  ASSERT_EQ(gridlight_session_scan(session_, &p, &ref, nullptr, &scan), GRIDLIGHT_OK) << last_error();
+  gridlight_scan_info info = GRIDLIGHT_SCAN_INFO_INIT;
+  EXPECT_EQ(gridlight_scan_get_info(scan, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  info.struct_size = 4;
+  EXPECT_EQ(gridlight_scan_get_info(scan, &info), GRIDLIGHT_ERROR_STRUCT_SIZE);
+  info.struct_size = 1u << 20;
+  EXPECT_EQ(gridlight_scan_get_info(scan, &info), GRIDLIGHT_ERROR_STRUCT_SIZE);
+  EXPECT_EQ(gridlight_scan_export_ply(scan, nullptr, GRIDLIGHT_PLY_MESH), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_scan_export_ply(scan, "/nonexistent-folder/scan.ply", GRIDLIGHT_PLY_POINTS), GRIDLIGHT_ERROR_FILE);
+  EXPECT_EQ(gridlight_scan_export_ply(scan, "/tmp/x.ply", 0), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_scan_destroy(scan);
+  EXPECT_EQ(gridlight_session_save_map(session_, "/nonexistent-folder/x.map.yml"), GRIDLIGHT_ERROR_FILE);
+
+  // Rescans that fail: frames of the wrong size, and black frames (nothing decoded).
+  const cv::Mat small(240, 320, CV_8UC3, cv::Scalar::all(0));
+  const gridlight_image_view sv = view_of(small);
+  scan = reinterpret_cast<gridlight_scan*>(0x1);
+  EXPECT_EQ(gridlight_session_scan(session_, &sv, &sv, nullptr, &scan), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(scan, nullptr);
+  const cv::Mat black(480, 640, CV_8UC3, cv::Scalar::all(0));
+  const gridlight_image_view bv = view_of(black);
+  EXPECT_NE(gridlight_session_scan(session_, &bv, &bv, nullptr, nullptr), GRIDLIGHT_OK);
+  EXPECT_FALSE(last_error().empty());
+  EXPECT_EQ(gridlight_session_scan(session_, &p, &sv, nullptr, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+  ASSERT_EQ(gridlight_session_track(session_, &ref, &r), GRIDLIGHT_OK) << last_error();
+  EXPECT_EQ(r.has_pose, 1);  // the first map is still there
+
+  // Frames: zero, negative and odd sizes, short strides per format, non-finite time stamps.
+  gridlight_image_view v = ref;
+  v.width = 0;
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  v = ref;
+  v.height = -480;
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  v = ref;
+  v.stride_bytes = -v.stride_bytes;
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  v = ref;
+  v.pixel_format = GRIDLIGHT_PIXEL_RGBA8;  // 4 bytes a pixel: the BGR stride is too short
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("stride_bytes"), std::string::npos) << last_error();
+  v = ref;
+  v.pixel_format = GRIDLIGHT_PIXEL_YUYV;
+  v.width = 639;
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  v = ref;
+  v.timestamp = -INFINITY;
+  EXPECT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  // A valid YUYV frame of the camera's size is tracked (or not) without an error.
+  std::vector<uint8_t> yuyv(640 * 480 * 2, 128);
+  const gridlight_image_view yv = {yuyv.data(), 640, 480, 640 * 2, GRIDLIGHT_PIXEL_YUYV, 0.5};
+  EXPECT_EQ(gridlight_session_track(session_, &yv, &r), GRIDLIGHT_OK) << last_error();
+  EXPECT_DOUBLE_EQ(r.timestamp, 0.5);
+  EXPECT_EQ(gridlight_session_reset(session_), GRIDLIGHT_OK);
 }
 
 TEST_F(CApiSession, CancelledScanLeavesTheSessionAsItWas) {

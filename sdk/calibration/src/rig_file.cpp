@@ -2,7 +2,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +16,77 @@ namespace gridlight {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Rig files are small (the largest real one, rig-a's ProCamCalib file with its per-view data, is
+// under 300 KB); anything far bigger is not a rig and is refused before it is read.
+constexpr std::uintmax_t kMaxRigFileBytes = 16u << 20;
+
+// cv::FileStorage's YAML parser (OpenCV 4.6) never returns on some malformed files: when the
+// top-level map ends at a line indented less than its first key, what it does next depends on
+// the bytes that follow, and for some ("%YAML:1.0\n  a: 1\n ncv-matrix\n", found by the rig-file
+// fuzzer) it loops forever. Every rig file is a single block map, so YAML text that is not one
+// (a dedent below the first key, a second document, a top-level sequence or flow collection) is
+// refused here, before OpenCV sees it. XML and JSON text (first character '<' or '{') is left to
+// OpenCV.
+void check_yaml_structure(const std::string& text, const std::string& name) {
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) throw FileError(name, "", "no content");
+  if (text[first] == '<' || text[first] == '{') return;
+  bool in_body = false, seen_start = false;
+  size_t body_indent = 0;
+  int line_number = 0;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line_number;
+    size_t at = start;
+    while (at < end && text[at] == ' ') ++at;
+    const size_t indent = at - start;
+    const size_t visible = text.find_first_not_of(" \t\r", at);
+    const char c = at < end ? text[at] : '\n';
+    const bool blank = visible == std::string::npos || visible >= end || text[visible] == '#';
+    const auto where = [&] { return "line " + std::to_string(line_number); };
+    const bool marker = end - at >= 3 && (text.compare(at, 3, "---") == 0 || text.compare(at, 3, "...") == 0);
+    if (!blank) {
+      if (!in_body) {
+        if (c == '%') {
+          // directives come before the first key
+        } else if (marker && text.compare(at, 3, "---") == 0 && !seen_start) {
+          seen_start = true;
+        } else if (std::isalnum(static_cast<unsigned char>(c)) || c == '_') {
+          in_body = true;
+          body_indent = indent;
+        } else {
+          throw FileError(name, where(), "a rig file is a map of keys; this line does not start one");
+        }
+      } else if (marker) {
+        throw FileError(name, where(), "a rig file is a single YAML document ('---' or '...' after the first key)");
+      } else if (indent < body_indent) {
+        throw FileError(name, where(), "indented less than the first key (" + std::to_string(indent) + " < " +
+                                           std::to_string(body_indent) + " spaces)");
+      }
+    }
+    start = end + 1;
+  }
+  if (!in_body) throw FileError(name, "", "no keys");
+}
+
+// The file's text, refused when it is too big to be a rig or is not a single YAML map.
+void precheck_file(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t bytes = fs::file_size(path, ec);
+  if (ec) throw FileError(path, "", "cannot be read (" + ec.message() + ")");
+  if (bytes == 0) throw FileError(path, "", "file is empty");
+  if (bytes > kMaxRigFileBytes) {
+    throw FileError(path, "", std::to_string(bytes) + " bytes is too big for a rig file (at most " +
+                                  std::to_string(kMaxRigFileBytes) + ")");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path, "", "cannot be opened");
+  std::ostringstream text;
+  text << in.rdbuf();
+  check_yaml_structure(text.str(), path);
+}
 
 // Reads one file, or one in-memory text, with every failure turned into a FileError.
 class Reader {
@@ -210,6 +283,7 @@ LoadedRig read_procamcalib(const Reader& r, const RigLoadOptions& options, const
   } else if (options.camera_size.area() == 0 || options.projector_size.area() == 0) {
     const fs::path info = path.empty() ? fs::path() : fs::path(path).parent_path() / "calib-info.yml";
     if (!info.empty() && fs::exists(info)) {
+      precheck_file(info.string());
       cv::FileStorage fsi;
       try {
         fsi.open(info.string(), cv::FileStorage::READ);
@@ -290,7 +364,7 @@ LoadedRig load_rig(const std::string& path, const RigLoadOptions& options) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw FileError(path, "", "file not found");
   if (fs::is_directory(path, ec)) throw FileError(path, "", "is a folder, expected a rig file");
-  if (fs::file_size(path, ec) == 0) throw FileError(path, "", "file is empty");
+  precheck_file(path);
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
@@ -303,6 +377,8 @@ LoadedRig load_rig(const std::string& path, const RigLoadOptions& options) {
 
 LoadedRig parse_rig(const std::string& text, const std::string& name, const RigLoadOptions& options) {
   if (text.empty()) throw FileError(name, "", "empty text");
+  if (text.size() > kMaxRigFileBytes) throw FileError(name, "", "too big for a rig file");
+  check_yaml_structure(text, name);
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);

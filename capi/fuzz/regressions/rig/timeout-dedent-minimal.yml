@@ -1,0 +1,3 @@
+%YAML:1.0
+  a: 1
+ ncv-matrix
