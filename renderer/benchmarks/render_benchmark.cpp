@@ -9,7 +9,9 @@
 #include <sys/resource.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "gridlight/mesh/triangle_mesh.hpp"
@@ -64,8 +66,11 @@ void BM_Frame(benchmark::State& state) {
   static std::string printed;
   const std::string label = renderer.backend_name() + ", " + renderer.gl_renderer();
   if (printed != label) {
-    std::printf("GL_RENDERER: %s (%s, GL %s)\n", renderer.gl_renderer().c_str(), renderer.backend_name().c_str(),
-                renderer.gl_version().c_str());
+    // llvmpipe rasterises on LP_NUM_THREADS threads, by default one per CPU.
+    const char* lp_threads = std::getenv("LP_NUM_THREADS");
+    std::printf("GL_RENDERER: %s (%s, GL %s); LP_NUM_THREADS %s, %u CPUs\n", renderer.gl_renderer().c_str(),
+                renderer.backend_name().c_str(), renderer.gl_version().c_str(), lp_threads ? lp_threads : "unset",
+                std::thread::hardware_concurrency());
     printed = label;
   }
   for (int i = 0; i < 5; ++i) {  // shader variants compile on first use

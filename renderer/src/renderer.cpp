@@ -242,9 +242,11 @@ struct Renderer::Impl {
     camera.projection = gl_projection_matrix(out, options.near_plane, options.far_plane);
     const cv::Rect box = detail::content_window_bounds(camera, objects, occluder, occluder_view, options.size);
     if (box.empty()) return;  // nothing on screen: the frame is the background
+    // The clear covers the whole buffer, outside the scissor: llvmpipe clears whole tiles
+    // natively (no shader), measured as fast as a scissored clear, which Mesa draws as a quad.
+    clear(scene_fb, cv::Vec4f(0, 0, 0, 0));
     gl.Enable(GL_SCISSOR_TEST);
     gl.Scissor(box.x, box.y, box.width, box.height);
-    clear(scene_fb, cv::Vec4f(0, 0, 0, 0));
     draw_scene(camera, timer, timings);
     gl.BindFramebuffer(GL_FRAMEBUFFER, output_fb.fbo);
     image_pass.composite_multisample(gl, scene_fb.color_tex, samples);
@@ -467,6 +469,9 @@ RenderResult Renderer::render(const CameraFrame& frame) {
   const bool distorted = frame.intrinsics.has_distortion();
   const bool distort_content = distorted && r.options.distortion == DistortionMode::kDistortContent;
   const bool undistort = distorted && r.options.distortion == DistortionMode::kUndistortBackground;
+  // A host context may come with its own scissor or blending on; every pass here assumes off.
+  r.gl.Disable(GL_SCISSOR_TEST);
+  r.gl.Disable(GL_BLEND);
   r.upload_background(frame, out, undistort);
   timer.lap(result.timings, "upload");
 

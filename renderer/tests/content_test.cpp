@@ -169,6 +169,65 @@ TEST(Content, MsaaSmoothsEdges) {
   EXPECT_GT(edge_levels(4), 50);
 }
 
+// With MSAA the content is drawn only inside its projected bounds and blended over the
+// background. Anything the bounds got wrong would show as content missing or background replaced;
+// MSAA off draws everything, so away from edges the two must agree. The scenes stress the bounds:
+// a floor reaching behind the camera (unbounded projection); a cube cut by the image border with
+// a small one far from it (bounded, clamped to the image); a cube behind the camera and one off to
+// the side (nothing on screen).
+TEST(Content, MsaaContentMatchesSingleSampleAwayFromEdges) {
+  cv::Mat frame(kCamera.image_size, CV_8UC3);
+  cv::randu(frame, 0, 255);
+  auto draw = [&](int samples, int scene) {
+    RendererOptions options = small();
+    options.msaa_samples = samples;
+    Renderer r(options);
+    if (scene == 0) {
+      Material floor_material = Material::lambert(cv::Scalar(40, 200, 90));
+      floor_material.cull_back_faces = false;
+      // The square's plane is z = 0; rotated about x it lies at y = 0.4 from z = -4 to z = 6.
+      const cv::Matx44d floor = RigidTransform::from_rodrigues({CV_PI / 2, 0, 0}, {0, 0.4, 1.0}).matrix();
+      r.add_object(make_square(10.0, cv::Scalar(40, 200, 90)), floor_material, floor);
+    } else if (scene == 1) {
+      r.add_object(make_cube(0.6), Material::lambert(), test::scale_and_translate(1.0, {-0.75, -0.1, 2.0}));
+      r.add_object(make_cube(0.1), Material::phong(), test::scale_and_translate(1.0, {0.6, 0.3, 2.5}));
+    } else {
+      r.add_object(make_cube(0.5), Material::lambert(), test::scale_and_translate(1.0, {0, 0, -2.0}));
+      r.add_object(make_cube(0.5), Material::lambert(), test::scale_and_translate(1.0, {5.0, 0, 2.0}));
+    }
+    r.render({kCamera, RigidTransform::identity(), frame});
+    return r.read_image();
+  };
+  // Pixels well inside content (the floor's lower part, the cut cube at the left border, the
+  // small cube) and the background must come out the same with and without MSAA.
+  const std::vector<std::vector<cv::Point>> inside = {{{60, 80}, {5, 85}}, {{1, 40}, {86, 58}}};
+  for (int scene = 0; scene < 2; ++scene) {
+    const cv::Mat single = draw(0, scene), multi = draw(4, scene);
+    const double differing = test::fraction_differing(single, multi, 40);
+    std::printf("[ msaa ] scene %d: %.2f%% of pixels differ by more than 40 between MSAA 4 and off\n", scene,
+                differing * 100.0);
+    EXPECT_LT(differing, 0.03) << "scene " << scene;  // edge pixels only
+    // Content clearly there without MSAA but not a trace of it with: what clipping by too tight
+    // bounds gives. A pixel whose centre is covered but none of its 4 samples is rare (slivers).
+    int missing = 0;
+    for (int y = 0; y < frame.rows; ++y) {
+      for (int x = 0; x < frame.cols; ++x) {
+        const cv::Vec3b f = frame.at<cv::Vec3b>(y, x);
+        if (cv::norm(single.at<cv::Vec3b>(y, x), f, cv::NORM_INF) > 40 && multi.at<cv::Vec3b>(y, x) == f) ++missing;
+      }
+    }
+    std::printf("[ msaa ] scene %d: %d content pixels missing with MSAA\n", scene, missing);
+    EXPECT_LE(missing, 2) << "scene " << scene;
+    for (const cv::Point& p : inside[scene]) {
+      EXPECT_NE(single.at<cv::Vec3b>(p), frame.at<cv::Vec3b>(p)) << "scene " << scene << " at " << p;
+      EXPECT_EQ(multi.at<cv::Vec3b>(p), single.at<cv::Vec3b>(p)) << "scene " << scene << " at " << p;
+    }
+  }
+  // Nothing on screen: both are the background, bit for bit.
+  EXPECT_EQ(cv::norm(draw(4, 2), frame, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(draw(0, 2), frame, cv::NORM_INF), 0.0);
+}
+
 TEST(Content, PixelFormatsAndStridesAgree) {
   Renderer r(small());
   r.add_object(make_cube(0.5), Material::lambert(), test::scale_and_translate(1.0, {0.1, 0, 2}));
