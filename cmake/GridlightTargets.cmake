@@ -18,7 +18,12 @@ if(GRIDLIGHT_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
-if(GRIDLIGHT_SANITIZE)
+# GRIDLIGHT_SANITIZE=ON: AddressSanitizer + UndefinedBehaviorSanitizer; =thread: ThreadSanitizer
+# (scripts/tsan.sh; it cannot be combined with AddressSanitizer).
+if(GRIDLIGHT_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(GRIDLIGHT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
