@@ -100,8 +100,9 @@ if(GRIDLIGHT_FUZZ)
                    ${CMAKE_CURRENT_BINARY_DIR}/fuzz-rig $<TARGET_FILE:rig_file_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/rig
                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/rig)
   add_test(NAME fuzz_frame_ingestion_runs_clean
-           COMMAND sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\""
-                   ${CMAKE_CURRENT_BINARY_DIR}/fuzz-frame $<TARGET_FILE:frame_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/frame)
+           COMMAND sh -c "rm -rf \"$0\" && mkdir -p \"$0\" && \"$1\" -max_total_time=${GRIDLIGHT_FUZZ_SECONDS} -timeout=20 -rss_limit_mb=4096 -print_final_stats=1 \"$0\" \"$2\" \"$3\""
+                   ${CMAKE_CURRENT_BINARY_DIR}/fuzz-frame $<TARGET_FILE:frame_fuzzer> ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/frame
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/frame)
   set_tests_properties(fuzz_rig_file_loading_runs_clean fuzz_frame_ingestion_runs_clean PROPERTIES
                        TIMEOUT 900 LABELS fuzz)
 endif()

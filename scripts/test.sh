@@ -22,6 +22,7 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRIDLIGHT_SANITIZE=ON \
   -DGRIDLIGHT_FUZZ=ON -DGRIDLIGHT_BUILD_BENCHMARKS=OFF
 cmake --build build-asan -j "$jobs"
-# The fuzz tests (label "fuzz") are built here but not run by CI yet: the rig-file fuzzer still
-# finds inputs that stall cv::FileStorage (run them by hand: ctest --test-dir build-asan -L fuzz).
 ctest --test-dir build-asan --output-on-failure -j "$jobs" -LE fuzz
+# The fuzzers last (label "fuzz", 60 s each, side by side): alone on the machine, so that an
+# input slower than their per-input timeout is the input's fault, not the load's.
+ctest --test-dir build-asan --output-on-failure -j 2 -L fuzz

@@ -32,11 +32,23 @@ struct Fixture {
   }
 };
 
+Fixture& fixture_instance() {
+  static Fixture f;
+  return f;
+}
+
 }  // namespace
 
+// The fixture (a virtual-rig render and a scan) takes seconds under the sanitizers: made here,
+// before libFuzzer's per-input timeout starts counting, not inside the first input.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  fixture_instance();
+  return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static Fixture fixture;
-  if (size < 12) return 0;
+  Fixture& fixture = fixture_instance();
+  if (size <= 12) return 0;  // a header and at least one pixel byte to repeat
   // Header: width, height (mostly near the camera's 640x480 so the pixels get used), stride
   // slack, pixel format; the rest is pixel data, repeated to fill the view.
   int32_t width = (data[0] | (data[1] << 8)) % 700, height = (data[2] | (data[3] << 8)) % 520;
