@@ -12,10 +12,18 @@ endif()
 find_package(Python3 COMPONENTS Interpreter)
 # Not in sanitizer builds: the samples are plain apps, without the sanitizer runtime the library
 # then needs.
-if(TARGET gridlight_capi AND Python3_Interpreter_FOUND AND NOT GRIDLIGHT_SANITIZE)
-  add_test(NAME samples_c_and_python_report_the_same_poses
+# The C++ reference: c_minimal's flow through gridlight::Session directly.
+if(TARGET gridlight_tracking AND TARGET gridlight_sim)
+  add_executable(cpp_session_poses cpp_session_poses.cpp)
+  target_link_libraries(cpp_session_poses PRIVATE gridlight_tracking gridlight_sim gridlight_structured_light)
+  target_compile_definitions(cpp_session_poses PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
+  gridlight_set_warnings(cpp_session_poses)
+endif()
+if(TARGET gridlight_capi AND TARGET cpp_session_poses AND Python3_Interpreter_FOUND AND NOT GRIDLIGHT_SANITIZE)
+  add_test(NAME samples_c_python_and_cpp_report_the_same_poses
            COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
-                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/samples -DPYTHON=${Python3_EXECUTABLE} -DFRAMES=3
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/samples -DPYTHON=${Python3_EXECUTABLE} -DFRAMES=5
+                   -DCPP=$<TARGET_FILE:cpp_session_poses>
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/samples_test.cmake)
-  set_tests_properties(samples_c_and_python_report_the_same_poses PROPERTIES TIMEOUT 900)
+  set_tests_properties(samples_c_python_and_cpp_report_the_same_poses PROPERTIES TIMEOUT 900)
 endif()

@@ -1,6 +1,7 @@
 # Installs libgridlight into a scratch prefix, builds samples/c_minimal against it twice (CMake
 # find_package and pkg-config), runs it and the Python ctypes sample on the virtual rig, and
-# checks that C and Python report the same poses, digit for digit.
+# checks that both report the poses of the C++ session (tests/cpp_session_poses, the same flow
+# through gridlight::Session) digit for digit.
 set(prefix ${WORK}/prefix)
 file(REMOVE_RECURSE ${WORK})
 file(MAKE_DIRECTORY ${WORK}/c ${WORK}/c-pc ${WORK}/py)
@@ -29,15 +30,20 @@ run(${CMAKE_COMMAND} -E env LD_LIBRARY_PATH=${libdir} ${WORK}/c_minimal_pc ${WOR
 set(c_pc_out "${last_output}")
 run(${CMAKE_COMMAND} -E env GRIDLIGHT_LIBRARY=${libdir}/libgridlight.so.0 ${PYTHON} ${SOURCE}/samples/python/minimal.py ${WORK}/py ${FRAMES})
 set(py_out "${last_output}")
+run(${CPP} ${FRAMES})
+set(cpp_out "${last_output}")
 
 # Compare from the CSV header on: the first lines name the language.
-foreach(v c_out c_pc_out py_out)
+foreach(v c_out c_pc_out py_out cpp_out)
   string(FIND "${${v}}" "frame,state" at)
   if(at LESS 0)
     message(FATAL_ERROR "${v} has no pose table:\n${${v}}")
   endif()
   string(SUBSTRING "${${v}}" ${at} -1 ${v}_table)
 endforeach()
+if(NOT c_out_table STREQUAL cpp_out_table)
+  message(FATAL_ERROR "the C ABI's poses differ from the C++ session's:\nC:\n${c_out_table}\nC++:\n${cpp_out_table}")
+endif()
 if(NOT c_out_table STREQUAL py_out_table OR NOT c_out_table STREQUAL c_pc_out_table)
   message(FATAL_ERROR "C and Python poses differ:\nC:\n${c_out_table}\nPython:\n${py_out_table}")
 endif()
