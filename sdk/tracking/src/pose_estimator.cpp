@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 #include "gridlight/core/error.hpp"
@@ -24,6 +25,14 @@ void PoseEstimatorOptions::check() const {
   if (!(min_spread_fraction >= 0 && min_spread_fraction < 1)) {
     throw InvalidArgument("pose: min_spread_fraction must be in [0, 1)");
   }
+  if (!(colocated_px >= 0)) throw InvalidArgument("pose: colocated_px must be >= 0");
+  if (candidate_k < 0 || candidate_k > 16) throw InvalidArgument("pose: candidate_k must be in [0, 16]");
+  if (seed_inliers < 4 || seed_inliers > min_inliers) {
+    throw InvalidArgument("pose: seed_inliers must be in [4, min_inliers]");
+  }
+  if (!(max_rotation_sigma_deg >= 0)) throw InvalidArgument("pose: max_rotation_sigma_deg must be >= 0");
+  if (min_support_inliers < min_inliers) throw InvalidArgument("pose: min_support_inliers must be >= min_inliers");
+  if (!(max_position_sigma_percent >= 0)) throw InvalidArgument("pose: max_position_sigma_percent must be >= 0");
   if (!(guided_radius_px > 0)) throw InvalidArgument("pose: guided_radius_px must be > 0");
   if (!(guided_ratio > 0 && guided_ratio <= 1)) throw InvalidArgument("pose: guided_ratio must be in (0, 1]");
   if (!(guided_distance_factor > 0)) throw InvalidArgument("pose: guided_distance_factor must be > 0");
@@ -88,9 +97,50 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
   return out;
 }
 
+PoseSigma pose_sigma(const RefinedPose& pose, const std::vector<cv::Point3f>& points, const CameraIntrinsics& camera) {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (pose.inliers.size() < 4) return {inf, inf};
+  std::vector<cv::Point3f> in_points;
+  std::vector<double> depth;
+  for (int i : pose.inliers) {
+    in_points.push_back(points[i]);
+    depth.push_back(pose.cam_from_world.apply(cv::Vec3d(points[i].x, points[i].y, points[i].z))[2]);
+  }
+  std::nth_element(depth.begin(), depth.begin() + depth.size() / 2, depth.end());
+  const double distance = depth[depth.size() / 2];
+  const cv::Vec3d rvec = pose.cam_from_world.rodrigues(), tvec = pose.cam_from_world.t;
+  std::vector<cv::Point2f> projected;
+  cv::Mat jacobian;  // 2N x (3 rotation, 3 translation, 4 focal/centre, distortion)
+  cv::projectPoints(in_points, rvec, tvec, K_of(camera), camera.distortion_mat(), projected, jacobian);
+  const cv::Mat J = jacobian.colRange(0, 6);
+  cv::Mat covariance;
+  if (!(distance > 0) || cv::invert(J.t() * J, covariance, cv::DECOMP_SVD) < 1e-12) return {inf, inf};
+  cv::Mat eigenvalues;
+  cv::eigen(covariance(cv::Rect(0, 0, 3, 3)), eigenvalues);
+  PoseSigma out;
+  out.rotation_deg = std::sqrt(std::max(0.0, eigenvalues.at<double>(0))) * 180.0 / CV_PI;
+  // Camera centre C = -R^T t: its Jacobian in t is -R^T, in the Rodrigues vector by differences.
+  cv::Mat Jc(3, 6, CV_64F);
+  const cv::Vec3d centre = -(pose.cam_from_world.R.t() * tvec);
+  for (int k = 0; k < 3; ++k) {
+    cv::Vec3d r = rvec;
+    const double h = 1e-6;
+    r[k] += h;
+    const cv::Vec3d c = -(rotation_from_rodrigues(r).t() * tvec);
+    for (int m = 0; m < 3; ++m) Jc.at<double>(m, k) = (c[m] - centre[m]) / h;
+  }
+  const cv::Matx33d Rt = pose.cam_from_world.R.t();
+  for (int m = 0; m < 3; ++m)
+    for (int k = 0; k < 3; ++k) Jc.at<double>(m, 3 + k) = -Rt(m, k);
+  cv::eigen(Jc * covariance * Jc.t(), eigenvalues);
+  out.position_percent = 100.0 * std::sqrt(std::max(0.0, eigenvalues.at<double>(0))) / distance;
+  return out;
+}
+
 TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& points,
-                       const std::vector<cv::Point2f>& pixels, int matches, const cv::Size& image_size,
+                       const std::vector<cv::Point2f>& pixels, int matches, const CameraIntrinsics& camera,
                        const PoseEstimatorOptions& o) {
+  const cv::Size image_size = camera.image_size;
   const int n = static_cast<int>(pose.inliers.size());
   if (n < o.min_inliers) return TrackingReason::kTooFewInliers;
   if (matches > 0 && static_cast<double>(n) / matches < o.min_inlier_ratio) return TrackingReason::kLowInlierRatio;
@@ -104,6 +154,13 @@ TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& 
   }
   const double side = o.min_spread_fraction * std::min(image_size.width, image_size.height);
   if (max_x - min_x < side || max_y - min_y < side) return TrackingReason::kImplausiblePose;
+  if (o.max_rotation_sigma_deg > 0 || o.max_position_sigma_percent > 0) {
+    const PoseSigma sigma = pose_sigma(pose, points, camera);
+    if ((o.max_rotation_sigma_deg > 0 && !(sigma.rotation_deg <= o.max_rotation_sigma_deg)) ||
+        (o.max_position_sigma_percent > 0 && !(sigma.position_percent <= o.max_position_sigma_percent))) {
+      return TrackingReason::kAmbiguousPose;
+    }
+  }
   return TrackingReason::kNone;
 }
 
@@ -195,19 +252,23 @@ PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptio
 }
 
 std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::KeyPoint>& keypoints,
-                                                       const cv::Mat& descriptors) const {
+                                                       const cv::Mat& descriptors,
+                                                       std::vector<Match>* candidates) const {
   std::vector<Match> out;
   const std::size_t buckets = partitions_.size();
   std::vector<std::vector<int>> query_rows(buckets);
   for (std::size_t i = 0; i < keypoints.size(); ++i) {
     query_rows[buckets == 2 ? sign_bucket(keypoints[i]) : 0].push_back(static_cast<int>(i));
   }
+  // Enough neighbours to skip a co-located second one and to give the candidates.
+  const int k = std::max({2, options_.colocated_px > 0 ? 3 : 2, candidates ? options_.candidate_k : 0});
+  const double colocated2 = options_.colocated_px * options_.colocated_px;
   for (std::size_t p = 0; p < buckets; ++p) {
     const Partition& part = partitions_[p];
     if (query_rows[p].empty() || part.descriptors.rows < 2) continue;
     cv::Mat query(static_cast<int>(query_rows[p].size()), descriptors.cols, descriptors.type());
-    for (std::size_t k = 0; k < query_rows[p].size(); ++k) {
-      descriptors.row(query_rows[p][k]).copyTo(query.row(static_cast<int>(k)));
+    for (std::size_t q = 0; q < query_rows[p].size(); ++q) {
+      descriptors.row(query_rows[p][q]).copyTo(query.row(static_cast<int>(q)));
     }
     std::vector<std::vector<cv::DMatch>> knn;
     if (options_.matcher == MatcherKind::kFlann) {
@@ -215,14 +276,28 @@ std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::Key
           norm_ == cv::NORM_HAMMING ? cv::Ptr<cv::flann::IndexParams>(cv::makePtr<cv::flann::LshIndexParams>(6, 12, 1))
                                     : cv::Ptr<cv::flann::IndexParams>(cv::makePtr<cv::flann::KDTreeIndexParams>(4));
       cv::FlannBasedMatcher matcher(index, cv::makePtr<cv::flann::SearchParams>(64));
-      matcher.knnMatch(query, part.descriptors, knn, 2);
+      matcher.knnMatch(query, part.descriptors, knn, k);
     } else {
       cv::BFMatcher matcher(norm_);
-      matcher.knnMatch(query, part.descriptors, knn, 2);
+      matcher.knnMatch(query, part.descriptors, knn, k);
     }
     for (const auto& m : knn) {
-      if (m.size() < 2 || !(m[0].distance < options_.ratio * m[1].distance)) continue;
-      out.push_back({query_rows[p][m[0].queryIdx], part.map_index[m[0].trainIdx], m[0].distance});
+      if (m.empty()) continue;
+      const int frame = query_rows[p][m[0].queryIdx];
+      if (candidates) {
+        for (std::size_t c = 0; c < m.size() && static_cast<int>(c) < options_.candidate_k; ++c) {
+          candidates->push_back({frame, part.map_index[m[c].trainIdx], m[c].distance});
+        }
+      }
+      const cv::Point2f& first = map_->keypoints[part.map_index[m[0].trainIdx]].pt;
+      std::size_t rival = 1;
+      while (rival < m.size() && colocated2 > 0) {
+        const cv::Point2f d = map_->keypoints[part.map_index[m[rival].trainIdx]].pt - first;
+        if (d.x * d.x + d.y * d.y > colocated2) break;
+        ++rival;
+      }
+      if (rival >= m.size() || !(m[0].distance < options_.ratio * m[rival].distance)) continue;
+      out.push_back({frame, part.map_index[m[0].trainIdx], m[0].distance});
     }
   }
   // A map point is seen at most once: keep the closest of the frame keypoints that chose it.
@@ -301,8 +376,43 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<
   return unique;
 }
 
-PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const {
+std::vector<PoseEstimator::Match> PoseEstimator::candidate_support(const std::vector<cv::KeyPoint>& keypoints,
+                                                                   const std::vector<Match>& candidates,
+                                                                   const RigidTransform& cam_from_world) const {
+  const SurfaceMap& map = *map_;
+  std::vector<cv::Point2f> projected;
+  cv::projectPoints(map.points, cam_from_world.rodrigues(), cam_from_world.t, K_of(map.camera),
+                    map.camera.distortion_mat(), projected);
+  const double t2 = options_.ransac_threshold_px * options_.ransac_threshold_px;
+  // The nearest candidate within the threshold, one per map point, then one per frame keypoint.
+  std::unordered_map<int, std::pair<double, std::size_t>> by_map;
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const Match& m = candidates[c];
+    const cv::Point2f d = keypoints[m.frame].pt - projected[m.map];
+    const double r2 = static_cast<double>(d.x) * d.x + static_cast<double>(d.y) * d.y;
+    if (!(r2 < t2)) continue;
+    auto it = by_map.find(m.map);
+    if (it == by_map.end() || r2 < it->second.first) by_map[m.map] = {r2, c};
+  }
+  std::unordered_map<int, std::pair<double, std::size_t>> by_frame;
+  for (const auto& entry : by_map) {
+    const std::pair<double, std::size_t>& best = entry.second;
+    const int frame = candidates[best.second].frame;
+    auto it = by_frame.find(frame);
+    if (it == by_frame.end() || best.first < it->second.first) by_frame[frame] = best;
+  }
+  std::vector<std::size_t> kept;
+  for (const auto& [frame, best] : by_frame) kept.push_back(best.second);
+  std::sort(kept.begin(), kept.end());  // deterministic order: the hash maps' is not
+  std::vector<Match> out;
+  for (std::size_t c : kept) out.push_back(candidates[c]);
+  return out;
+}
+
+PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                     PoseTrace* trace) const {
   PoseEstimate est;
+  if (trace) *trace = PoseTrace{};
   est.keypoints = static_cast<int>(keypoints.size());
   if (!keypoints.empty() && (descriptors.rows != est.keypoints || descriptors.cols != map_->descriptors.cols ||
                              descriptors.type() != map_->descriptors.type())) {
@@ -310,10 +420,18 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
                           "was the map built by another detector?");
   }
   StageTimer timer;
-  const std::vector<Match> matches = keypoints.empty() ? std::vector<Match>{} : match(keypoints, descriptors);
+  std::vector<Match> candidates;
+  const std::vector<Match> matches =
+      keypoints.empty() ? std::vector<Match>{}
+                        : match(keypoints, descriptors, options_.candidate_k > 0 ? &candidates : nullptr);
   timer.lap(est.timings, "match");
   est.matches = static_cast<int>(matches.size());
-  if (est.matches < options_.min_matches) {
+  if (trace) {
+    for (const Match& m : matches) trace->matches.emplace_back(m.frame, m.map);
+  }
+  // With candidate support a seed needs fewer matches than a pose; the count is checked below.
+  const int needed = options_.candidate_k > 0 ? options_.seed_inliers : options_.min_matches;
+  if (est.matches < needed) {
     est.reason = TrackingReason::kTooFewMatches;
     return est;
   }
@@ -332,6 +450,9 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   } catch (const cv::Exception&) {
     found = false;  // degenerate minimal sets can make the solvers throw; that is "no pose"
   }
+  if (trace) {
+    for (int k = 0; k < inliers.rows; ++k) trace->ransac_inliers.push_back(inliers.at<int>(k));
+  }
   if (!found || inliers.rows < 4 || !cv::checkRange(rvec) || !cv::checkRange(tvec)) {
     timer.lap(est.timings, "pnp");
     est.reason = TrackingReason::kTooFewInliers;
@@ -341,7 +462,50 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   const RigidTransform initial = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
   RefinedPose refined = refine_pose(points, pixels, map_->camera, initial, options_.ransac_threshold_px);
   timer.lap(est.timings, "pnp");
+  if (trace) trace->refined_inliers = refined.inliers;
   std::vector<Match> final_matches = matches;
+  bool from_candidates = false;
+  // A seed must hold together: one that loses RANSAC inliers under LM was fitted to an
+  // inconsistent set (every gross support pose on the rig-a warps came from such a seed or from
+  // one of 6-7 inliers).
+  const bool seed_holds = static_cast<int>(refined.inliers.size()) >= options_.seed_inliers &&
+                          refined.inliers.size() >= static_cast<std::size_t>(inliers.rows);
+  if (options_.candidate_k > 0 && static_cast<int>(refined.inliers.size()) < options_.min_inliers && seed_holds) {
+    std::vector<cv::Point3f> seed_points;
+    std::vector<cv::Point2f> seed_pixels;
+    for (int i : refined.inliers) {
+      seed_points.push_back(points[i]);
+      seed_pixels.push_back(pixels[i]);
+    }
+    // Two rounds: the refined seed brings in candidates the first one missed by a pixel.
+    RigidTransform pose = refined.cam_from_world;
+    for (int round = 0; round < 2; ++round) {
+      std::vector<Match> support = candidate_support(keypoints, candidates, pose);
+      if (static_cast<int>(support.size()) < options_.min_inliers) break;
+      std::vector<cv::Point3f> s_points;
+      std::vector<cv::Point2f> s_pixels;
+      for (const Match& m : support) {
+        s_points.push_back(map_->points[m.map]);
+        s_pixels.push_back(keypoints[m.frame].pt);
+      }
+      RefinedPose s = refine_pose(s_points, s_pixels, map_->camera, pose, options_.ransac_threshold_px);
+      pose = s.cam_from_world;
+      // The support must agree with the seed it grew from: every seed inlier stays one.
+      const std::vector<double> seed_r = residuals(seed_points, seed_pixels, map_->camera, pose);
+      const bool keeps_seed = std::all_of(seed_r.begin(), seed_r.end(),
+                                          [&](double r) { return r < options_.ransac_threshold_px; });
+      if (!keeps_seed) break;
+      if (round == 1 && static_cast<int>(s.inliers.size()) >= options_.min_support_inliers) {
+        refined = std::move(s);
+        points = std::move(s_points);
+        pixels = std::move(s_pixels);
+        final_matches = std::move(support);
+        from_candidates = true;
+        if (trace) trace->candidate_kept = true;
+      }
+    }
+    timer.lap(est.timings, "support");
+  }
   // Guided matching may add support, never create it: on repetitive texture (a checkerboard) a
   // wrong pose from a handful of ratio-test inliers collects plenty of aliased guided matches.
   if (static_cast<int>(refined.inliers.size()) < options_.min_inliers) {
@@ -350,9 +514,13 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     est.reason = TrackingReason::kTooFewInliers;
     return est;
   }
+  if (!from_candidates && est.matches < options_.min_matches) {
+    est.reason = TrackingReason::kTooFewMatches;
+    return est;
+  }
   if (options_.guided_matching) {
     std::vector<float> d;
-    for (int i : refined.inliers) d.push_back(matches[i].distance);
+    for (int i : refined.inliers) d.push_back(final_matches[i].distance);
     std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
     const float max_distance = static_cast<float>(options_.guided_distance_factor) * d[d.size() / 2];
     std::vector<Match> guided = guided_match(keypoints, descriptors, refined.cam_from_world, max_distance);
@@ -371,6 +539,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
         pixels = std::move(g_pixels);
         final_matches = std::move(guided);
         est.matches = std::max(est.matches, static_cast<int>(final_matches.size()));
+        if (trace) trace->guided_kept = true;
       }
     }
     timer.lap(est.timings, "guided");
@@ -382,10 +551,15 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     timer.lap(est.timings, "planar");
   }
   if (est.reason == TrackingReason::kNone) {
-    est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera.image_size, options_);
+    est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera, options_);
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.rms_px = refined.rms_px;
+  est.sigma = pose_sigma(refined, points, map_->camera);
+  if (trace) {
+    for (const Match& m : final_matches) trace->final_pairs.emplace_back(m.frame, m.map);
+    trace->final_inliers = refined.inliers;
+  }
   if (est.reason != TrackingReason::kNone) return est;
   est.cam_from_world = refined.cam_from_world;
   for (int i : refined.inliers) {

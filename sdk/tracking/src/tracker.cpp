@@ -134,6 +134,7 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.matches = est.matches;
   r.inliers = est.inliers;
   r.rms_px = est.rms_px;
+  r.sigma = est.sigma;
   r.reason = est.reason;
   if (est.cam_from_world) {
     r.cam_from_world = est.cam_from_world;
@@ -179,12 +180,13 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   limits.max_rms_px = options_.klt.max_rms_px;
   const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, limits.ransac_threshold_px);
   timer.lap(r.timings, "pnp");
-  if (verdict(refined, points, pixels, r.matches, grey.size(), limits) != TrackingReason::kNone ||
+  if (verdict(refined, points, pixels, r.matches, map_.camera, limits) != TrackingReason::kNone ||
       refined.inliers.size() < needed) {
     return std::nullopt;  // not a failure of the frame: detect instead
   }
   r.inliers = static_cast<int>(refined.inliers.size());
   r.rms_px = refined.rms_px;
+  r.sigma = pose_sigma(refined, points, map_.camera);
   r.cam_from_world = refined.cam_from_world;
   r.source = PoseSource::kKlt;
   ++frames_since_detection_;

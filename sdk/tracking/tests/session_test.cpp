@@ -223,6 +223,44 @@ TEST(Session, OptionsAreChecked) {
   o = {};
   o.map.min_points = 2;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.seed_inliers = o.tracker.pose.min_inliers + 1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.min_support_inliers = o.tracker.pose.min_inliers - 1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.candidate_k = -1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.max_position_sigma_percent = -1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+}
+
+// The conditioning check: the same pixel noise pins a pose from a wide spread of points much
+// better than from a small patch of them, and a patch too small for the limit is no pose.
+TEST(PoseSigma, ShrinksWithTheSpreadOfTheInliers) {
+  const CameraIntrinsics& camera = world().rig().camera;
+  auto sigma_for = [&](double half_side) {
+    std::vector<cv::Point3f> points;
+    RefinedPose pose;
+    for (int y = -3; y <= 3; ++y) {
+      for (int x = -3; x <= 3; ++x) {
+        pose.inliers.push_back(static_cast<int>(points.size()));
+        points.emplace_back(static_cast<float>(half_side * x / 3), static_cast<float>(half_side * y / 3),
+                            static_cast<float>(1000.0 + 0.1 * half_side * ((x + y) % 2)));
+      }
+    }
+    return pose_sigma(pose, points, camera);
+  };
+  const PoseSigma wide = sigma_for(300), narrow = sigma_for(10);
+  EXPECT_GT(narrow.position_percent, 5 * wide.position_percent);
+  EXPECT_GT(narrow.rotation_deg, 5 * wide.rotation_deg);
+  EXPECT_LT(wide.position_percent, PoseEstimatorOptions{}.max_position_sigma_percent);
+  EXPECT_GT(narrow.position_percent, PoseEstimatorOptions{}.max_position_sigma_percent);
+  RefinedPose too_few;
+  too_few.inliers = {0, 1, 2};
+  EXPECT_FALSE(std::isfinite(pose_sigma(too_few, {{0, 0, 1000}, {1, 0, 1000}, {0, 1, 1000}}, camera).rotation_deg));
 }
 
 TEST(Tracker, WorksWithAnyFeature2D) {

@@ -9,7 +9,10 @@
 //            ground truth cam_b_from_cam_a = T_b * inverse(T_a) from camRvecs/camTvecs.
 //
 //   gridlight_track_rig_a_eval [--mode rotation|pairs|both] [--per-view 120] [--seed 1] [--views 1,2,..]
-//                              [--csv FILE]
+//                              [--csv FILE] [--diagnose 1]
+//   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
+//                 keypoint at their true projection, their descriptor rank, and how many right ones
+//                 the ratio test, RANSAC, refinement and the final (guided) inliers keep.
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -25,14 +28,19 @@
 
 #include "gridlight/calibration/rig_file.hpp"
 #include "gridlight/core/error.hpp"
+#include "gridlight/features/surf.hpp"
+#include "gridlight/tracking/pose_estimator.hpp"
 #include "gridlight/tracking/session.hpp"
 
 using namespace gridlight;
 
 namespace {
 
+bool g_diagnose = false;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
-int g_frame_cap = -1;
+int g_support_inliers = -1;
+int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
+double g_colocated_px = -1, g_max_sigma = -1;
 
 SessionOptions eval_options() {
   SessionOptions o;
@@ -42,6 +50,12 @@ SessionOptions eval_options() {
   if (g_frame_cap > 0) o.frame_features.max_keypoints = g_frame_cap;
   if (g_ransac_px > 0) o.tracker.pose.ransac_threshold_px = g_ransac_px;
   if (g_max_rms > 0) o.tracker.pose.max_rms_px = g_max_rms;
+  if (g_candidate_k >= 0) o.tracker.pose.candidate_k = g_candidate_k;
+  if (g_min_inliers > 0) o.tracker.pose.min_inliers = g_min_inliers;
+  if (g_seed_inliers > 0) o.tracker.pose.seed_inliers = g_seed_inliers;
+  if (g_support_inliers > 0) o.tracker.pose.min_support_inliers = g_support_inliers;
+  if (g_colocated_px >= 0) o.tracker.pose.colocated_px = g_colocated_px;
+  if (g_max_sigma >= 0) o.tracker.pose.max_position_sigma_percent = g_max_sigma;
   return o;
 }
 
@@ -126,12 +140,105 @@ std::string reasons_summary(const std::map<std::string, int>& reasons) {
   return s;
 }
 
+// Where the right matches of a warp are lost, counted against the true projection of every map
+// point ([R | 0]): a frame keypoint within kHitPx of it is a potential correct match.
+constexpr double kHitPx = 2.0;
+struct LossCounts {
+  int frames = 0;
+  double potential = 0, potential_sign = 0, rank0 = 0, rank_lt5 = 0;
+  double ratio = 0, ratio_ok = 0, ransac = 0, ransac_ok = 0, refined = 0, refined_ok = 0, final_in = 0, final_ok = 0;
+  std::map<std::string, int> reasons;
+};
+
+void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::Feature2D& detector,
+                    const cv::Mat& frame, const RigidTransform& truth, LossCounts& c) {
+  cv::Mat grey;
+  cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  detector.detectAndCompute(grey, cv::noArray(), kps, desc);
+  std::vector<cv::Point2f> truth_px;
+  cv::projectPoints(map.points, truth.rodrigues(), truth.t, cv::Mat(map.camera.K()), map.camera.distortion_mat(),
+                    truth_px);
+  auto correct = [&](int frame_i, int map_j) { return cv::norm(kps[frame_i].pt - truth_px[map_j]) <= kHitPx; };
+  ++c.frames;
+  for (std::size_t j = 0; j < map.points.size(); ++j) {
+    int hit = -1, hit_sign = -1;
+    for (std::size_t i = 0; i < kps.size(); ++i) {
+      if (!correct(static_cast<int>(i), static_cast<int>(j))) continue;
+      hit = static_cast<int>(i);
+      if ((kps[i].class_id > 0) == (map.keypoints[j].class_id > 0)) hit_sign = static_cast<int>(i);
+    }
+    if (hit >= 0) ++c.potential;
+    if (hit_sign < 0) continue;
+    ++c.potential_sign;
+    // Rank of the right map point among the same-sign map points for that frame keypoint.
+    const double d = cv::norm(desc.row(hit_sign), map.descriptors.row(static_cast<int>(j)), cv::NORM_L2);
+    int rank = 0;
+    for (std::size_t k = 0; k < map.points.size(); ++k) {
+      if (k == j || (map.keypoints[k].class_id > 0) != (kps[hit_sign].class_id > 0)) continue;
+      if (cv::norm(desc.row(hit_sign), map.descriptors.row(static_cast<int>(k)), cv::NORM_L2) < d) ++rank;
+    }
+    if (rank == 0) ++c.rank0;
+    if (rank < 5) ++c.rank_lt5;
+  }
+  PoseTrace t;
+  const PoseEstimate est = kps.size() >= 4 ? estimator.estimate(kps, desc, &t) : PoseEstimate{};
+  ++c.reasons[est.cam_from_world ? std::string(t.candidate_kept ? "posed (support)" : "posed")
+                                  : std::string(to_string(est.reason))];
+  auto count = [&](const std::vector<std::pair<int, int>>& pairs, const std::vector<int>* subset, double& all,
+                   double& ok) {
+    const std::size_t n = subset ? subset->size() : pairs.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& p = pairs[subset ? (*subset)[k] : k];
+      all += 1;
+      ok += correct(p.first, p.second);
+    }
+  };
+  count(t.matches, nullptr, c.ratio, c.ratio_ok);
+  count(t.matches, &t.ransac_inliers, c.ransac, c.ransac_ok);
+  count(t.matches, &t.refined_inliers, c.refined, c.refined_ok);
+  count(t.final_pairs, &t.final_inliers, c.final_in, c.final_ok);
+  if (est.cam_from_world && t.candidate_kept) {
+    // Evidence of a support pose, to tune its checks: how many of its inliers are ratio-test
+    // matches or nearest neighbours, against the error.
+    std::map<std::pair<int, int>, int> ratio_pairs;
+    for (const auto& p : t.matches) ratio_pairs[p] = 1;
+    int in_ratio = 0, rank0 = 0;
+    for (int k : t.final_inliers) {
+      const auto& p = t.final_pairs[k];
+      in_ratio += ratio_pairs.count(p) > 0;
+      const double d = cv::norm(desc.row(p.first), map.descriptors.row(p.second), cv::NORM_L2);
+      bool nearest = true;
+      for (int j = 0; j < map.descriptors.rows && nearest; ++j) {
+        if ((map.keypoints[j].class_id > 0) != (kps[p.first].class_id > 0) || j == p.second) continue;
+        nearest = !(cv::norm(desc.row(p.first), map.descriptors.row(j), cv::NORM_L2) < d);
+      }
+      rank0 += nearest;
+    }
+    const double err = rotation_angle_between(est.cam_from_world->R, truth.R) / kDeg;
+    const double terr = 100.0 * cv::norm(est.cam_from_world->inverse().t) / scene_distance(map);
+    std::printf("    support pose: ratio %zu seed %zu refined %zu final %zu (in ratio %d, nearest %d) rms %.2f "
+                "sigma %.3f err %.2f deg %.2f%%\n", t.matches.size(), t.ransac_inliers.size(), t.refined_inliers.size(),
+                t.final_inliers.size(), in_ratio, rank0, est.rms_px, est.sigma.position_percent, err, terr);
+  }
+}
+
+void print_losses(int view, const LossCounts& c) {
+  const double n = std::max(c.frames, 1);
+  std::printf("%02d  %3d  %6.1f %6.1f  %6.1f %6.1f   %5.1f/%5.1f  %5.1f/%5.1f  %5.1f/%5.1f  %5.1f/%5.1f  %s\n", view,
+              c.frames, c.potential / n, c.potential_sign / n, c.rank0 / n, c.rank_lt5 / n, c.ratio_ok / n, c.ratio / n,
+              c.ransac_ok / n, c.ransac / n, c.refined_ok / n, c.refined / n, c.final_ok / n, c.final_in / n,
+              reasons_summary(c.reasons).c_str());
+}
+
 bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
                   const std::vector<int>& views, std::ofstream& csv) {
   std::printf("== pure rotation: %d warped frames per view (yaw, pitch in +-12 deg, any roll)\n", per_view);
   std::printf("view  map  frames half-in-view posed(of half)  rot-med  rot-max  trans-med%%  gross  reasons\n");
   bool pass = true;
   std::vector<double> all_rot, all_trans;
+  std::vector<std::pair<int, LossCounts>> diagnosis;
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
@@ -145,6 +252,10 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     }
     const double distance = scene_distance(session.map());
     cv::RNG rng(seed * 1000 + view);
+    const SessionOptions options = eval_options();
+    cv::Ptr<Surf> detector = Surf::create(options.frame_features);
+    const PoseEstimator estimator(session.map(), detector->defaultNorm(), options.tracker.pose);
+    LossCounts losses;
     int half = 0, posed_half = 0, gross = 0, posed = 0;
     std::vector<double> rot, trans;
     std::map<std::string, int> reasons;
@@ -165,6 +276,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
       }
       if (in_view >= 0.5) {
+        if (g_diagnose) diagnose_frame(session.map(), estimator, *detector, frame, truth, losses);
         ++half;
         if (r.has_pose()) {
           ++posed_half;
@@ -176,13 +288,14 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         csv << "rotation," << view << ",," << k << ',' << yaw / kDeg << ',' << pitch / kDeg << ',' << roll / kDeg << ','
             << in_view << ',' << to_string(r.state) << ",\"" << to_string(r.reason) << "\"," << r.inliers << ','
             << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
-            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << '\n';
+            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent << '\n';
       }
     }
     const double max_rot = rot.empty() ? NAN : *std::max_element(rot.begin(), rot.end());
     std::printf("%02d  %4zu  %5d  %5d        %5d (%5.1f%%)  %7.3f  %7.3f  %8.3f   %4d   %s\n", view, session.map().size(),
                 per_view, half, posed_half, half ? 100.0 * posed_half / half : 0.0, median(rot), max_rot, median(trans),
                 gross, reasons_summary(reasons).c_str());
+    if (g_diagnose) diagnosis.emplace_back(view, losses);
     if (view <= 9) {
       all_rot.insert(all_rot.end(), rot.begin(), rot.end());
       all_trans.insert(all_trans.end(), trans.begin(), trans.end());
@@ -194,6 +307,13 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
       if (!ok) std::printf("    ^ view 10 reported a wrong pose\n");
       pass = pass && ok;
     }
+  }
+  if (g_diagnose) {
+    std::printf("== where the right matches are lost (per frame with half in view, mean; right = within %.0f px of "
+                "the true projection)\n", kHitPx);
+    std::printf("view  n  potential same-sign  NN-rank0 rank<5  ratio ok/all  ransac ok/all  refined ok/all  "
+                "final ok/all  outcome\n");
+    for (const auto& [view, c] : diagnosis) print_losses(view, c);
   }
   std::printf("views 01-09 pooled: rotation median %.3f deg, translation median %.3f%%\n", median(all_rot),
               median(all_trans));
@@ -248,7 +368,7 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
       if (csv) {
         csv << "pair," << a << ',' << b << ",,,,,," << to_string(r.state) << ",\"" << to_string(r.reason) << "\","
             << r.inliers << ',' << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
-            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << '\n';
+            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent << '\n';
       }
     }
   }
@@ -270,6 +390,13 @@ int main(int argc, char** argv) {
     else if (a == "--per-view") per_view = std::atoi(v.c_str());
     else if (a == "--seed") seed = static_cast<unsigned>(std::atoi(v.c_str()));
     else if (a == "--csv") csv_path = v;
+    else if (a == "--candidate-k") g_candidate_k = std::atoi(v.c_str());
+    else if (a == "--support-inliers") g_support_inliers = std::atoi(v.c_str());
+    else if (a == "--seed-inliers") g_seed_inliers = std::atoi(v.c_str());
+    else if (a == "--min-inliers") g_min_inliers = std::atoi(v.c_str());
+    else if (a == "--max-pos-sigma") g_max_sigma = std::atof(v.c_str());
+    else if (a == "--colocated-px") g_colocated_px = std::atof(v.c_str());
+    else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
     else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
     else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());
     else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());
@@ -294,7 +421,7 @@ int main(int argc, char** argv) {
     std::ofstream csv;
     if (!csv_path.empty()) {
       csv.open(csv_path);
-      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct\n";
+      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct\n";
     }
     bool pass = true;
     if (mode == "rotation" || mode == "both") pass = run_rotation(rig, pattern, per_view, seed, views, csv) && pass;

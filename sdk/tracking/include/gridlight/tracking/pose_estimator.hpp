@@ -6,6 +6,12 @@
 //               (class_id, as SURF sets it); when two frame keypoints pick the same map point only
 //               the closer one is kept, since a map point can be seen once.
 //  2. ransac    cv::solvePnPRansac with a minimal solver (P3P/AP3P/EPnP) and a pixel threshold.
+//  2b. support  (when the ratio-test inliers are too few for a pose but enough for a seed) the seed
+//               pose is tested against each frame keypoint's few nearest map points, not only the
+//               first: a checkerboard corner's right map point is often not its nearest. The pairs
+//               within the threshold, one per map point and per keypoint, are refined on; the
+//               pose then needs min_inliers of them, as a ratio-test pose does. A seed that loses
+//               inliers under refinement, or a support pose that drops a seed inlier, is no pose.
 //  3. refine    cv::solvePnPRefineLM on the inliers, then the inliers are recounted with the refined
 //               pose (threshold again) and refined once more; RMS is over the final inliers.
 //  3b. guided   (optional, on by default) with the refined pose, every map point is projected and
@@ -27,6 +33,7 @@
 #include <opencv2/features2d.hpp>
 
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "gridlight/core/stage_timer.hpp"
@@ -39,10 +46,29 @@ namespace gridlight {
 enum class MatcherKind { kBruteForce, kFlann };
 enum class MinimalSolver { kP3P, kAP3P, kEPnP };
 
+struct PoseSigma {
+  double rotation_deg = 0.0;
+  double position_percent = 0.0;
+};
+
 struct PoseEstimatorOptions {
   MatcherKind matcher = MatcherKind::kBruteForce;
   double ratio = 0.7;                 // Lowe ratio: best distance < ratio * second best
   bool laplacian_sign_culling = true; // only match keypoints whose class_id agree (when both set)
+  // A second neighbour whose reference keypoint lies within this many pixels of the first's is the
+  // same blob detected twice (another scale or orientation), not a rival: the ratio is taken
+  // against the next neighbour elsewhere. 0 turns this off.
+  double colocated_px = 2.0;
+  // Candidate support (step 2b): when the ratio-test inliers are fewer than min_inliers but at least
+  // seed_inliers, every frame keypoint's candidate_k nearest map points are tested against the
+  // seed pose; on repetitive texture the right map point is often the 2nd-4th neighbour. 0 = off.
+  int candidate_k = 4;
+  // seed_inliers: a seed also must keep all its RANSAC inliers when refined, and the support
+  // pose must keep all the seed's.
+  int seed_inliers = 8;
+  // A pose standing on candidate support needs this many inliers (every gross support pose on the
+  // rig-a warps had 15-26, the right ones up to 100).
+  int min_support_inliers = 30;
   MinimalSolver solver = MinimalSolver::kAP3P;
   int ransac_iterations = 300;
   double ransac_threshold_px = 2.0;
@@ -60,6 +86,13 @@ struct PoseEstimatorOptions {
   double planar_thickness_fraction = 0.15;
   // The twin must have at least this times the RMS of the chosen pose.
   double planar_ambiguity_ratio = 1.6;
+  // Conditioning: the standard deviations of the rotation (deg) and of the camera centre (% of
+  // the inliers' median depth) predicted from the inliers' geometry (Gauss-Newton covariance at
+  // 1 px keypoint noise) must stay below these; 0 = off. A small or distant patch lets rotation
+  // and translation trade against each other: such poses are refused (kAmbiguousPose) rather
+  // than reported degrees or percent off.
+  double max_rotation_sigma_deg = 0.0;
+  double max_position_sigma_percent = 2.0;
   bool guided_matching = true;
   double guided_radius_px = 5.0;
   double guided_ratio = 0.85;
@@ -79,11 +112,24 @@ struct PoseEstimate {
   int matches = 0;
   int inliers = 0;
   double rms_px = 0.0;  // over the final inliers (also filled when the pose was refused)
+  PoseSigma sigma;  // predicted uncertainty of the final pose (see options)
   // The final inliers: frame pixel and map point.
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
   std::vector<int> inlier_map_indices;
   StageTimings timings;  // "match", "pnp"
+};
+
+// What each step of one estimate kept, for evaluation against ground truth (where the right
+// matches are lost). Pairs are (frame keypoint, map point); indices into the pair lists.
+struct PoseTrace {
+  std::vector<std::pair<int, int>> matches;   // after the ratio test and the one-per-map-point rule
+  std::vector<int> ransac_inliers;            // into `matches`, as cv::solvePnPRansac returned them
+  std::vector<int> refined_inliers;           // into `matches`, after LM and recounting
+  std::vector<std::pair<int, int>> final_pairs;  // the pairs the verdict saw (guided ones when kept)
+  std::vector<int> final_inliers;             // into `final_pairs`
+  bool candidate_kept = false;  // the pose stands on candidate support (step 2b)
+  bool guided_kept = false;
 };
 
 class PoseEstimator {
@@ -92,7 +138,9 @@ class PoseEstimator {
   PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptions options = {});
 
   // Pose of a frame from its keypoints and descriptors (as the detector gave them).
-  PoseEstimate estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const;
+  // `trace`, when given, receives what each step kept.
+  PoseEstimate estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                        PoseTrace* trace = nullptr) const;
 
   const PoseEstimatorOptions& options() const { return options_; }
 
@@ -101,7 +149,12 @@ class PoseEstimator {
     int frame = -1, map = -1;
     float distance = 0;
   };
-  std::vector<Match> match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors) const;
+  // Ratio-test matches; `candidates`, when given, gets every frame keypoint's candidate_k nearest
+  // same-sign map points.
+  std::vector<Match> match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                           std::vector<Match>* candidates) const;
+  std::vector<Match> candidate_support(const std::vector<cv::KeyPoint>& keypoints, const std::vector<Match>& candidates,
+                                      const RigidTransform& cam_from_world) const;
   std::vector<Match> guided_match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                   const RigidTransform& cam_from_world, float max_distance) const;
 
@@ -134,9 +187,14 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
                                    const CameraIntrinsics& camera, const PoseEstimatorOptions& options,
                                    RefinedPose& pose);
 
+// Predicted standard deviations of `pose` from its inliers at 1 px noise per coordinate: the
+// largest marginal of (J^T J)^-1 for the rotation (deg) and for the camera centre (% of the
+// inliers' median depth). Infinite when the inliers do not constrain the pose.
+PoseSigma pose_sigma(const RefinedPose& pose, const std::vector<cv::Point3f>& points, const CameraIntrinsics& camera);
+
 // The checks of step 4 on a refined pose (inliers only); kNone when the pose holds.
 TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& points,
-                       const std::vector<cv::Point2f>& pixels, int matches, const cv::Size& image_size,
+                       const std::vector<cv::Point2f>& pixels, int matches, const CameraIntrinsics& camera,
                        const PoseEstimatorOptions& options);
 
 }  // namespace gridlight

@@ -75,6 +75,7 @@ struct FrameResult {
   int matches = 0;     // ratio-test matches (KLT: points followed)
   int inliers = 0;
   double rms_px = 0.0;
+  PoseSigma sigma;     // predicted uncertainty of the pose (PoseEstimatorOptions)
   StageTimings timings;  // "check", "detect", "match", "pnp", "klt" (those that ran), "total"
 
   bool has_pose() const { return cam_from_world.has_value(); }
