@@ -11,6 +11,9 @@
 //   overhead_pct                    100 * (median_c / median_cpp - 1);
 //   paired_overhead_pct             the median over frames of 100 * (c / cpp - 1), the same frame
 //                                   in the same tracking state on both sides;
+//   total_overhead_pct              100 * (sum of c / sum of cpp - 1): the cost over the whole
+//                                   sequence (the frame medians alone are fragile: the per-frame
+//                                   times are bimodal, KLT frames against detection frames);
 //   rejected_call_us                the median CPU time of a C call refused by the session (a
 //                                   frame one pixel too narrow): validation, exception, message;
 //                                   more than the boundary costs a successful call.
@@ -103,7 +106,7 @@ const Frames& frames() {
 }
 
 struct Figures {
-  double cpp_ms = 0, c_ms = 0, paired_pct = 0, rejected_us = 0;
+  double cpp_ms = 0, c_ms = 0, paired_pct = 0, total_pct = 0, rejected_us = 0;
   int frames = 0, posed = 0, mismatched = 0;
 };
 Figures g_figures;
@@ -175,6 +178,12 @@ void BM_TrackCppAndC(benchmark::State& state) {
   g_figures.cpp_ms = median(cpp_ms);
   g_figures.c_ms = median(c_ms);
   g_figures.paired_pct = median(paired);
+  double sum_cpp = 0, sum_c = 0;
+  for (size_t k = 0; k < cpp_ms.size(); ++k) {
+    sum_cpp += cpp_ms[k];
+    sum_c += c_ms[k];
+  }
+  g_figures.total_pct = sum_cpp > 0 ? 100.0 * (sum_c / sum_cpp - 1.0) : 0.0;
   g_figures.rejected_us = median(rejected);
   g_figures.frames = static_cast<int>(cpp_ms.size());
   g_figures.posed = posed;
@@ -183,6 +192,7 @@ void BM_TrackCppAndC(benchmark::State& state) {
   state.counters["median_c_ms"] = g_figures.c_ms;
   state.counters["overhead_pct"] = 100.0 * (g_figures.c_ms / g_figures.cpp_ms - 1.0);
   state.counters["paired_overhead_pct"] = g_figures.paired_pct;
+  state.counters["total_overhead_pct"] = g_figures.total_pct;
   state.counters["rejected_call_us"] = g_figures.rejected_us;
   state.counters["posed_fraction"] = static_cast<double>(posed) / cpp_ms.size();
   state.counters["mismatched_frames"] = mismatched;
@@ -207,8 +217,9 @@ int main(int argc, char** argv) {
   if (g.frames > 0) {
     std::printf("%d tracked frames (%d posed, %d with different results): median CPU per frame C++ %.3f ms, C %.3f ms\n",
                 g.frames, g.posed, g.mismatched, g.cpp_ms, g.c_ms);
-    std::printf("C ABI overhead: %+.2f%% of the medians, %+.2f%% paired median (bar: < 1%%); a refused call %.2f us\n",
-                100.0 * (g.c_ms / g.cpp_ms - 1.0), g.paired_pct, g.rejected_us);
+    std::printf("C ABI overhead (bar: < 1%%): %+.2f%% paired median, %+.2f%% over the whole sequence, %+.2f%% of the "
+                "frame medians; a refused call %.2f us\n",
+                g.paired_pct, g.total_pct, 100.0 * (g.c_ms / g.cpp_ms - 1.0), g.rejected_us);
   }
   return 0;
 }
