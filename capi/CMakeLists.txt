@@ -1,6 +1,6 @@
 # libgridlight: the stable C ABI, one shared library with the SDK linked in.
 add_library(gridlight_capi SHARED
-  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp src/c_api_renderer.cpp src/c_api_platform.cpp)
+  src/c_api_support.cpp src/c_api_core.cpp src/c_api_rig.cpp src/c_api_session.cpp src/scan_function.cpp src/c_api_virtual_rig.cpp src/c_api_renderer.cpp src/c_api_platform.cpp src/c_api_video.cpp)
 add_library(Gridlight::gridlight ALIAS gridlight_capi)
 set_target_properties(gridlight_capi PROPERTIES
   OUTPUT_NAME gridlight
@@ -111,6 +111,10 @@ gridlight_add_test(capi_renderer_test
   SOURCES tests/capi_renderer_test.cpp
   LINKS gridlight_capi)
 
+# Frame sequences to video through the C ABI.
+gridlight_add_test(capi_video_test
+  SOURCES tests/capi_video_test.cpp
+  LINKS gridlight_capi opencv_videoio)
 # Frame sources and recordings through the C ABI.
 gridlight_add_test(capi_platform_test
   SOURCES tests/capi_platform_test.cpp

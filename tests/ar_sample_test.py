@@ -75,13 +75,36 @@ def read_rows(path):
         return list(csv.DictReader(f))
 
 
+def avi_video_frames(path):
+    """Counts the compressed video chunks ('00dc') in the AVI's movi list, each a JPEG image."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:4] != b"RIFF" or data[8:12] != b"AVI ":
+        sys.exit(f"FAIL: {path} is not an AVI file")
+    def chunks(start, end):
+        pos = start
+        while pos + 8 <= end:
+            cid, size = data[pos:pos + 4], int.from_bytes(data[pos + 4:pos + 8], "little")
+            yield cid, pos + 8, size
+            pos += 8 + size + (size & 1)
+    count = 0
+    for cid, body, size in chunks(12, len(data)):
+        if cid == b"LIST" and data[body:body + 4] == b"movi":
+            for sub, sbody, _ in chunks(body + 4, body + size):
+                if sub == b"00dc":
+                    if data[sbody:sbody + 2] != b"\xff\xd8":
+                        sys.exit(f"FAIL: a video chunk of {path} is not a JPEG image")
+                    count += 1
+    return count
+
+
 def bars(exe, work):
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     rec, run_csv, replay_csv = f"{work}/recording", f"{work}/run.csv", f"{work}/replay.csv"
     # One sample per pixel: the render, not the tracking, is what costs here (0.5 s CPU a frame at 2).
     p = run([exe, "--frames", str(FRAMES), "--supersampling", "1", "--out", f"{work}/run", "--record", rec,
-             "--poses", run_csv])
+             "--poses", run_csv, "--video", f"{work}/overlay.avi"])
     print(p.stdout)
     for needle in ("source: virtual rig", "pattern: ", "scan: 100% done", "scan: grabbed the reference_frame",
                    f"tracked "):
@@ -92,6 +115,11 @@ def bars(exe, work):
     for f in ("pattern.png", "scan_frame.png", "reference_frame.png"):
         if not os.path.isfile(f"{work}/run/{f}"):
             sys.exit(f"FAIL: the run wrote no {f}")
+
+    video_frames = avi_video_frames(f"{work}/overlay.avi")
+    if video_frames != FRAMES:
+        sys.exit(f"FAIL: the overlay video has {video_frames} frames, expected {FRAMES}")
+    print(f"overlay video: {video_frames} frames")
 
     rows = read_rows(run_csv)
     if len(rows) != FRAMES:
@@ -173,6 +201,8 @@ def errors(exe, work):
         (["--replay", f"{work}/missing", "--out", work], 1, "opening the recording"),
         (["--rig", f"{work}/missing.yml", "--out", work], 1, "loading the rig"),
         (["--source", work, "--out", f"{work}/out"], 1, "no images"),
+        (["--video", f"{work}/missing/overlay.avi", "--frames", "1", "--supersampling", "1", "--out", f"{work}/v"], 1,
+         "opening the video"),
     ]
     failures = []
     for args, rc, text in cases:

@@ -29,7 +29,7 @@
 namespace {
 
 struct Args {
-  std::string device, source, replay, rig, record, poses, out = "gridlight-ar-output";
+  std::string device, source, replay, rig, record, poses, video, out = "gridlight-ar-output";
   int width = 640, height = 480;
   double fps = 30.0, exposure_ms = 0.0;
   int32_t format = GRIDLIGHT_V4L2_FORMAT_ANY;
@@ -42,7 +42,8 @@ struct Args {
 
 const char* const kUsage =
     "usage: gridlight-ar [--device /dev/videoN | --source FOLDER|VIDEO | --replay DIR] [--rig RIG]\n"
-    "                    [--frames N] [--out DIR] [--record DIR] [--poses CSV] [options]\n"
+    "                    [--frames N] [--out DIR] [--video FILE] [--record DIR] [--poses CSV]\n"
+    "                    [options]\n"
     "\n"
     "Scans the scene once with the projected colour grid, then tracks the camera and draws a cube\n"
     "and axes over every frame. Without a source it runs on the virtual rig (no hardware).\n"
@@ -55,6 +56,8 @@ const char* const kUsage =
     "  --frames N           frames to track after the scan (default 60; 0: until the source ends)\n"
     "  --out DIR            pattern.png, scan/reference frames and overlay_NNNN.png (default\n"
     "                       gridlight-ar-output)\n"
+    "  --video FILE         also write every tracked frame (overlay when posed, the camera frame\n"
+    "                       when not) to a Motion-JPEG AVI at the camera rate\n"
     "  --record DIR         record every frame read (scan, reference, tracked) and the results\n"
     "  --poses CSV          one row per tracked frame: state, inliers, pose, ground truth if known\n"
     "  --size WxH           camera size (default 640x480: the rig's calibration size)\n"
@@ -100,7 +103,7 @@ Args parse(int argc, char** argv) {
     }
     if (f == "--no-wait") { a.wait = false; continue; }
     if (f == "--no-overlays") { a.overlays = false; continue; }
-    static const char* const kValued[] = {"--device", "--source", "--replay", "--rig", "--record", "--poses", "--out",
+    static const char* const kValued[] = {"--device", "--source", "--replay", "--rig", "--record", "--poses", "--video", "--out",
                                           "--frames", "--supersampling", "--settle", "--fps", "--exposure-ms",
                                           "--size", "--format"};
     if (std::find(std::begin(kValued), std::end(kValued), f) == std::end(kValued)) {
@@ -114,6 +117,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--rig") a.rig = v;
     else if (f == "--record") a.record = v;
     else if (f == "--poses") a.poses = v;
+    else if (f == "--video") a.video = v;
     else if (f == "--out") a.out = v;
     else if (f == "--frames") a.frames = parse_int(f, v, 0, 1000000);
     else if (f == "--supersampling") a.supersampling = parse_int(f, v, 1, 8);
@@ -157,7 +161,9 @@ struct Handles {
   gridlight_scan* scan = nullptr;
   gridlight_renderer* renderer = nullptr;
   gridlight_recorder* recorder = nullptr;
+  gridlight_video_writer* video = nullptr;
   ~Handles() {
+    gridlight_video_writer_destroy(video);
     gridlight_recorder_destroy(recorder);
     gridlight_renderer_destroy(renderer);
     gridlight_scan_destroy(scan);
@@ -377,6 +383,10 @@ int run(const Args& a) {
   }
 
   std::vector<uint8_t> overlay(static_cast<size_t>(camera.width) * camera.height * 3);
+  if (!a.video.empty()) {
+    check(gridlight_video_writer_create(a.video.c_str(), camera.width, camera.height, a.fps, &h.video),
+          "opening the video " + a.video);
+  }
   std::vector<double> rotation_errors, position_errors;
   int tracked = 0, frames = 0, inliers = 0, window_frames = 0;
   int32_t state = GRIDLIGHT_TRACKING_INITIALIZING;
@@ -418,6 +428,7 @@ int run(const Args& a) {
                                          GRIDLIGHT_PIXEL_BGR8, view.timestamp};
         const std::string path = frame_path(a.out, "overlay", frames);
         check(gridlight_image_write(&ov, path.c_str()), "writing " + path);
+        if (h.video) check(gridlight_video_writer_write(h.video, &ov), "writing the video");
       }
       if (fi.has_pose) {
         double ce[3], cg[3];
@@ -427,6 +438,9 @@ int run(const Args& a) {
         position_errors.push_back(std::sqrt((ce[0] - cg[0]) * (ce[0] - cg[0]) + (ce[1] - cg[1]) * (ce[1] - cg[1]) +
                                             (ce[2] - cg[2]) * (ce[2] - cg[2])));
       }
+    }
+    if (h.video && !(r.has_pose && h.renderer)) {
+      check(gridlight_video_writer_write(h.video, &view), "writing the video");
     }
     if (poses.f) {
       std::fprintf(poses.f, "%d,%.17g,%s,%s,%d,%.17g", frames, fi.timestamp, gridlight_tracking_state_string(r.state),
@@ -450,6 +464,7 @@ int run(const Args& a) {
     }
   }
   if (h.recorder) check(gridlight_recorder_finish(h.recorder), "finishing the recording");
+  if (h.video) check(gridlight_video_writer_finish(h.video), "finishing the video " + a.video);
   const double seconds = std::chrono::duration<double>(clock::now() - start).count();
   std::printf("tracked %d of %d frames, %.1f fps overall, last state %s, %d inliers\n", tracked, frames,
               seconds > 0 ? frames / seconds : 0.0, gridlight_tracking_state_string(state), inliers);
@@ -458,6 +473,7 @@ int run(const Args& a) {
                 median(rotation_errors), median(position_errors));
   }
   if (h.renderer) std::printf("overlays: %s/overlay_NNNN.png\n", a.out.c_str());
+  if (h.video) std::printf("video: %s (%d frames)\n", a.video.c_str(), frames);
   if (!a.record.empty()) std::printf("recording: %s (replay with --replay %s)\n", a.record.c_str(), a.record.c_str());
   if (device_lost) return 1;
   return 0;

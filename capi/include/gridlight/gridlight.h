@@ -510,6 +510,22 @@ GRIDLIGHT_API int32_t gridlight_recorder_write(gridlight_recorder* recorder, con
 GRIDLIGHT_API int32_t gridlight_recorder_finish(gridlight_recorder* recorder);
 GRIDLIGHT_API void gridlight_recorder_destroy(gridlight_recorder* recorder);
 
+/* ---- Frame sequences to a video file ------------------------------------------------------ */
+
+/* Motion-JPEG AVI through OpenCV's own writer (no system codec needed), for overlays and demos. */
+typedef struct gridlight_video_writer gridlight_video_writer;
+
+/* Opens `path` for frames of width x height (1..16384 each) at `fps` (0 < fps <= 1000).
+ * GRIDLIGHT_ERROR_FILE when the file cannot be written. */
+GRIDLIGHT_API int32_t gridlight_video_writer_create(const char* path, int32_t width, int32_t height, double fps,
+                                                    gridlight_video_writer** out_writer);
+/* Appends one frame of the writer's size (any GRIDLIGHT_PIXEL_* format, converted to BGR). */
+GRIDLIGHT_API int32_t gridlight_video_writer_write(gridlight_video_writer* writer, const gridlight_image_view* frame);
+/* Closes the file; later writes fail with GRIDLIGHT_ERROR_INVALID_STATE. destroy() closes a
+ * writer that was not finished. */
+GRIDLIGHT_API int32_t gridlight_video_writer_finish(gridlight_video_writer* writer);
+GRIDLIGHT_API void gridlight_video_writer_destroy(gridlight_video_writer* writer);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif
