@@ -86,6 +86,10 @@ TEST(CameraModel, CheckNamesTheBadField) {
   c = thesis_projector();
   c.image_size = {0, 480};
   EXPECT_THROW(c.check(), InvalidArgument);
+  c.image_size = {1 << 30, 1 << 30};
+  EXPECT_THROW(c.check(), InvalidArgument);
+  c.image_size = {32768, 32768};
+  EXPECT_NO_THROW(c.check());
   c = thesis_projector();
   c.cx = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(c.check(), InvalidArgument);

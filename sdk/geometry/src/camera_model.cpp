@@ -43,6 +43,14 @@ void CameraIntrinsics::check(const char* what) const {
     throw InvalidArgument(w + ": image size must be positive, got " + std::to_string(image_size.width) +
                           "x" + std::to_string(image_size.height));
   }
+  // Beyond any sensor or projector made; larger sizes are corrupt files, and buffers sized from
+  // them would overflow or exhaust memory.
+  constexpr int kMaxSide = 32768;
+  if (image_size.width > kMaxSide || image_size.height > kMaxSide) {
+    throw InvalidArgument(w + ": image size " + std::to_string(image_size.width) + "x" +
+                          std::to_string(image_size.height) + " is larger than " + std::to_string(kMaxSide) +
+                          " px a side");
+  }
   if (!std::isfinite(fx) || !std::isfinite(fy) || fx <= 0 || fy <= 0) {
     throw InvalidArgument(w + ": focal lengths must be positive and finite, got fx=" + std::to_string(fx) +
                           " fy=" + std::to_string(fy));
