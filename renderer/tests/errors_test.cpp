@@ -140,8 +140,12 @@ TEST(Errors, BadFramesAndReadback) {
   frame.image = cv::Mat(48, 64, CV_32FC3);
   EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(frame); }), "CV_8UC3");
   // A camera image larger than any texture the driver can hold.
-  CameraFrame huge{test::pinhole({40000, 8}, 100, 100, 20000, 4), RigidTransform::identity(), cv::Mat(8, 40000, CV_8UC1)};
-  EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(huge); }), "40000x8 exceeds");
+  // (20000 px: within what a camera model accepts, beyond llvmpipe's 16384 and most GPUs' limit.)
+  CameraFrame huge{test::pinhole({20000, 8}, 100, 100, 10000, 4), RigidTransform::identity(), cv::Mat(8, 20000, CV_8UC1)};
+  EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(huge); }), "20000x8 exceeds");
+  // Larger than any camera: refused by the camera model before the renderer looks at it.
+  CameraFrame absurd{test::pinhole({40000, 8}, 100, 100, 20000, 4), RigidTransform::identity(), cv::Mat(8, 40000, CV_8UC1)};
+  EXPECT_CONTAINS(message_of<InvalidArgument>([&] { renderer.render(absurd); }), "40000x8 is larger than 32768");
   frame.image = cv::Mat();
   frame.intrinsics.fx = 0;
   EXPECT_THROW(renderer.render(frame), InvalidArgument);

@@ -1,7 +1,9 @@
 # Editing a preset re-runs the configure step, which re-embeds it.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS presets/thesis-rig.yml presets/default-scene.yml)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS presets/thesis-rig.yml presets/default-scene.yml
+  presets/textured-head-scene.yml)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/presets/thesis-rig.yml GRIDLIGHT_PRESET_RIG)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/presets/default-scene.yml GRIDLIGHT_PRESET_SCENE)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/presets/textured-head-scene.yml GRIDLIGHT_PRESET_HEAD_SCENE)
 configure_file(src/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp @ONLY)
 
 gridlight_add_library(gridlight_sim

@@ -71,33 +71,14 @@ inline std::vector<SweepScene> sweep_scenes(int count) {
   return out;
 }
 
-// The tracking issue's scene (sdk/tracking/testing/synthetic_sequences.cpp, restated here so the
-// scanner is tested on it without depending on the tracking module): the Lee Perry-Smith textured
+// The tracking issue's scene (the sim preset textured-head-scene.yml,
+// shared with sdk/tracking/testing): the Lee Perry-Smith textured
 // head ~0.95 m from the thesis camera before the textured Oxford graf plane at 1.15 m, the pattern
 // shot with the room light nearly off (ambient 0.02), light sensor noise.
 inline SweepScene head_scene(const std::string& data_dir, int supersampling = 2) {
-  static const char* const kText = R"(%YAML:1.0
----
-objects:
-  - name: backdrop
-    shape: plane
-    size: [ 900., 720. ]
-    cells: [ 8, 8 ]
-    rvec: [ 0., 0., 0. ]
-    t: [ 0., 0., 1150. ]
-    texture: oxford/graf/img1.ppm
-    albedo: [ 0.7, 0.7, 0.7 ]
-  - name: head
-    mesh: meshes/lee_perry_smith_head/LeePerrySmith.obj
-    scale: 30.
-    rvec: [ 3.14159265, 0., 0. ]
-    t: [ 0., 0., 950. ]
-    texture: meshes/lee_perry_smith_head/Map-COL.jpg
-    albedo: [ 0.8, 0.8, 0.8 ]
-)";
   SweepScene h;
   h.name = "textured head";
-  h.scene = sim::parse_scene(kText, "textured head scene", data_dir).scene;
+  h.scene = sim::parse_scene(sim::textured_head_scene_text(), "textured head scene", data_dir).scene;
   h.options = sim::VirtualRigOptions{};
   h.options.ambient = 0.02f;
   h.options.camera.read_noise = 1.0f;

@@ -14,28 +14,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
-// The head faces +z with y up in its own frame; ours has y down and the camera looks along +z:
-// turn it by pi about x so it faces the camera.
-const char* kSceneText = R"(%YAML:1.0
----
-objects:
-  - name: backdrop
-    shape: plane
-    size: [ 900., 720. ]
-    cells: [ 8, 8 ]
-    rvec: [ 0., 0., 0. ]
-    t: [ 0., 0., 1150. ]
-    texture: oxford/graf/img1.ppm
-    albedo: [ 0.7, 0.7, 0.7 ]
-  - name: head
-    mesh: meshes/lee_perry_smith_head/LeePerrySmith.obj
-    scale: 30.
-    rvec: [ 3.14159265, 0., 0. ]
-    t: [ 0., 0., 950. ]
-    texture: meshes/lee_perry_smith_head/Map-COL.jpg
-    albedo: [ 0.8, 0.8, 0.8 ]
-)";
-
 const char* kOccluderText = R"(%YAML:1.0
 ---
 objects:
@@ -76,7 +54,7 @@ const char* to_string(SequenceKind kind) {
 
 SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling) : target_(0, 0, 950) {
   rig_ = sim::default_rig().rig;
-  const sim::LoadedScene scene = sim::parse_scene(kSceneText, "tracking head scene", data_dir);
+  const sim::LoadedScene scene = sim::parse_scene(sim::textured_head_scene_text(), "tracking head scene", data_dir);
   const sim::LoadedScene occluder = sim::parse_scene(kOccluderText, "tracking occluder", data_dir);
   scene_ = std::make_unique<sim::VirtualRig>(rig_, scene.scene, render_options(supersampling));
   occluded_ = std::make_unique<sim::VirtualRig>(rig_, occluder.scene, render_options(supersampling));

@@ -28,6 +28,7 @@ LoadedScene parse_scene(const std::string& text, const std::string& name, const 
 // The presets compiled into the SDK (copies of sdk/sim/presets/*.yml made at build time).
 std::string default_rig_text();    // the thesis rig
 std::string default_scene_text();  // bunny on a textured backdrop, about 1 m away
+std::string textured_head_scene_text();  // the tracking scene: textured head before a photo plane
 LoadedRig default_rig();
 // The sensor and light the demo, the C ABI and the samples render with: a slightly defocused,
 // noisy camera and projector, dim ambient light, 2x2 supersampling.
