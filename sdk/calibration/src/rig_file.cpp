@@ -27,11 +27,37 @@ constexpr std::uintmax_t kMaxRigFileBytes = 16u << 20;
 // fuzzer) it loops forever. Every rig file is a single block map, so YAML text that is not one
 // (a dedent below the first key, a second document, a top-level sequence or flow collection) is
 // refused here, before OpenCV sees it. XML and JSON text (first character '<' or '{') is left to
-// OpenCV.
+// OpenCV. The fuzzer found a second stall ("---L:/.0" taken as a document start, then "A---" and
+// control bytes), so the check is a whitelist of what rig files hold, not a list of known traps:
+// text only (no control bytes), a document marker alone on its line, and every line at the top
+// level a "key:" line (values, nested maps and matrix data rows are indented deeper).
+bool starts_with_key(const std::string& text, size_t at, size_t end) {
+  size_t k = at;
+  while (k < end && (std::isalnum(static_cast<unsigned char>(text[k])) || text[k] == '_' || text[k] == '-' ||
+                     text[k] == '.')) {
+    ++k;
+  }
+  if (k == at || !(std::isalpha(static_cast<unsigned char>(text[at])) || text[at] == '_')) return false;
+  while (k < end && text[k] == ' ') ++k;
+  return k < end && text[k] == ':' && (k + 1 == end || text[k + 1] == ' ' || text[k + 1] == '\r');
+}
+
+bool is_document_marker(const std::string& text, size_t at, size_t end) {
+  if (end - at < 3 || text.compare(at, 3, "---") != 0) return false;
+  const size_t rest = text.find_first_not_of(" \t\r", at + 3);
+  return rest == std::string::npos || rest >= end || text[rest] == '#';
+}
+
 void check_yaml_structure(const std::string& text, const std::string& name) {
   const size_t first = text.find_first_not_of(" \t\r\n");
   if (first == std::string::npos) throw FileError(name, "", "no content");
   if (text[first] == '<' || text[first] == '{') return;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char b = static_cast<unsigned char>(text[i]);
+    if ((b < 0x20 && b != '\n' && b != '\r' && b != '\t') || b == 0x7f) {
+      throw FileError(name, "byte " + std::to_string(i), "a control character: a rig file is text");
+    }
+  }
   bool in_body = false, seen_start = false;
   size_t body_indent = 0;
   int line_number = 0;
@@ -51,9 +77,9 @@ void check_yaml_structure(const std::string& text, const std::string& name) {
       if (!in_body) {
         if (c == '%') {
           // directives come before the first key
-        } else if (marker && text.compare(at, 3, "---") == 0 && !seen_start) {
+        } else if (is_document_marker(text, at, end) && !seen_start) {
           seen_start = true;
-        } else if (std::isalnum(static_cast<unsigned char>(c)) || c == '_') {
+        } else if (starts_with_key(text, at, end)) {
           in_body = true;
           body_indent = indent;
         } else {
@@ -64,6 +90,8 @@ void check_yaml_structure(const std::string& text, const std::string& name) {
       } else if (indent < body_indent) {
         throw FileError(name, where(), "indented less than the first key (" + std::to_string(indent) + " < " +
                                            std::to_string(body_indent) + " spaces)");
+      } else if (indent == body_indent && !starts_with_key(text, at, end)) {
+        throw FileError(name, where(), "a top-level line that is not 'key: value'");
       }
     }
     start = end + 1;

@@ -15,17 +15,6 @@
 namespace gridlight {
 namespace {
 
-sim::VirtualRigOptions realistic() {
-  sim::VirtualRigOptions o;
-  o.camera.supersampling = 2;
-  o.camera.defocus_sigma_px = 0.6f;
-  o.camera.read_noise = 1.5f;
-  o.camera.shot_noise = 3.0f;
-  o.projector.defocus_sigma_px = 0.7f;
-  o.ambient = 0.06f;
-  return o;
-}
-
 TEST(SyntheticTest, DefaultSceneAndASphere) {
   const LoadedRig rig = sim::default_rig();
   const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
@@ -50,7 +39,7 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
   scenes.push_back(ball);
 
   for (size_t k = 0; k < scenes.size(); ++k) {
-    const sim::VirtualRig vr(rig.rig, scenes[k], realistic());
+    const sim::VirtualRig vr(rig.rig, scenes[k], synthetic::realistic(1));
     const sim::RenderedFrame frame = vr.render(image, {}, k);
     const ScanResult result = scanner.scan(frame.image);
     const synthetic::TruthScore s = synthetic::score(result, frame, pattern);

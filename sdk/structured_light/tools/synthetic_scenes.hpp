@@ -13,14 +13,9 @@
 
 namespace gridlight::synthetic {
 
+// The SDK's default sensor and light (sim::default_virtual_rig_options) with a given noise seed.
 inline sim::VirtualRigOptions realistic(std::uint64_t seed) {
-  sim::VirtualRigOptions o;
-  o.camera.supersampling = 2;
-  o.camera.defocus_sigma_px = 0.6f;
-  o.camera.read_noise = 1.5f;
-  o.camera.shot_noise = 3.0f;
-  o.projector.defocus_sigma_px = 0.7f;
-  o.ambient = 0.06f;
+  sim::VirtualRigOptions o = sim::default_virtual_rig_options();
   o.seed = seed;
   return o;
 }
