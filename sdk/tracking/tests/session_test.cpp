@@ -49,8 +49,8 @@ TEST(Session, ScanWithoutAPatternIsAnInvalidState) {
 
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
 // frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
-// the identity. (The scanner does not decode the virtual rig's head scene yet, so the synthetic
-// sequences use the renderer's depth: see synthetic_sequences.hpp.)
+// the identity. (The synthetic sequences still anchor their maps on the renderer's depth rather
+// than on the Scanner's scan of the head scene: see synthetic_sequences.hpp.)
 TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
