@@ -75,25 +75,12 @@ int main(int argc, char** argv) {
     std::map<std::pair<int, int>, const GridNode*> result_at;
     for (const GridNode& n : r.nodes) result_at[{n.col, n.row}] = &n;
 
-    // Ground-truth camera position of each visible node: the pixel whose projector pixel is
-    // nearest the node's.
-    std::vector<double> best(66 * 66, 1e9);
-    std::vector<cv::Point> where(66 * 66);
-    for (int y = 0; y < t.projector_px.rows; ++y)
-      for (int x = 0; x < t.projector_px.cols; ++x) {
-        const cv::Vec2f v = t.projector_px.at<cv::Vec2f>(y, x);
-        if (!std::isfinite(v[0])) continue;
-        const int i = pattern.col_of_x(v[0]), j = pattern.row_of_y(v[1]);
-        if (i < 0 || j < 0 || i >= pattern.visible_cols || j >= pattern.visible_rows) continue;
-        const double dx = v[0] - pattern.col_centres[i], dy = v[1] - pattern.row_centres[j];
-        if (std::abs(dx) >= 0.5 || std::abs(dy) >= 0.5) continue;
-        if (dx * dx + dy * dy < best[j * 66 + i]) best[j * 66 + i] = dx * dx + dy * dy, where[j * 66 + i] = {x, y};
-      }
+    const std::vector<cv::Point> where = synthetic::visible_node_pixels(t, pattern);
     Tally scene_tally;
     int visible = 0;
     for (int j = 0; j < 66; ++j)
       for (int i = 0; i < 66; ++i) {
-        if (best[j * 66 + i] > 1e8) continue;
+        if (where[j * 66 + i].x < 0) continue;
         ++visible;
         const cv::Point p = where[j * 66 + i];
         std::string cause;

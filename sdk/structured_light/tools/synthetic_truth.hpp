@@ -34,19 +34,31 @@ inline cv::Point2d projector_px_at(const sim::GroundTruth& t, const cv::Point2d&
   return {v[0], v[1]};
 }
 
-inline TruthScore score(const ScanResult& result, const sim::RenderedFrame& frame, const PatternDescriptor& pattern) {
-  TruthScore s;
-  const sim::GroundTruth& t = frame.truth;
-  // Visible nodes: some camera pixel sees the projector within half a pixel of the node.
-  std::vector<char> visible(66 * 66, 0);
+// Which grid nodes the camera sees, the one definition the tools and tests share: node (i, j), at
+// index j * 66 + i, is visible when some camera pixel sees the projector within half a projector
+// pixel of the node on both axes; its entry is the pixel seeing nearest the node, (-1, -1) if none.
+inline std::vector<cv::Point> visible_node_pixels(const sim::GroundTruth& t, const PatternDescriptor& pattern) {
+  std::vector<double> best(66 * 66, 1e9);
+  std::vector<cv::Point> where(66 * 66, cv::Point(-1, -1));
   for (int y = 0; y < t.projector_px.rows; ++y)
     for (int x = 0; x < t.projector_px.cols; ++x) {
       const cv::Vec2f v = t.projector_px.at<cv::Vec2f>(y, x);
       if (!std::isfinite(v[0])) continue;
       const int i = pattern.col_of_x(v[0]), j = pattern.row_of_y(v[1]);
       if (i < 0 || j < 0 || i >= pattern.visible_cols || j >= pattern.visible_rows) continue;
-      if (std::abs(v[0] - pattern.col_centres[i]) < 0.5 && std::abs(v[1] - pattern.row_centres[j]) < 0.5) visible[j * 66 + i] = 1;
+      const double dx = v[0] - pattern.col_centres[i], dy = v[1] - pattern.row_centres[j];
+      if (std::abs(dx) >= 0.5 || std::abs(dy) >= 0.5) continue;
+      if (dx * dx + dy * dy < best[j * 66 + i]) best[j * 66 + i] = dx * dx + dy * dy, where[j * 66 + i] = {x, y};
     }
+  return where;
+}
+
+inline TruthScore score(const ScanResult& result, const sim::RenderedFrame& frame, const PatternDescriptor& pattern) {
+  TruthScore s;
+  const sim::GroundTruth& t = frame.truth;
+  std::vector<char> visible(66 * 66, 0);
+  const std::vector<cv::Point> pixels = visible_node_pixels(t, pattern);
+  for (size_t k = 0; k < pixels.size(); ++k) visible[k] = pixels[k].x >= 0;
   for (char v : visible) s.visible += v;
   std::vector<double> errors, depths;
   std::vector<char> found(66 * 66, 0);
