@@ -12,6 +12,7 @@ packages=(
   libassimp-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   abigail-tools clang libclang-rt-14-dev
+  libsdl2-dev xvfb xdotool
   python3
 )
 

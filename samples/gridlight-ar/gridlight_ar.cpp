@@ -2,16 +2,19 @@
 //
 //   1. open a frame source: a V4L2 camera, an image folder or video, a recording, or (the
 //      default) the virtual rig;
-//   2. show the pattern: write it as a PNG (for the projector) and, with a camera on a terminal,
-//      wait until the user has it on the projector;
+//   2. show the pattern: full screen on the projector's display (--projector-display, SDL2), or
+//      write it as a PNG and, with a camera on a terminal, wait until the user has it on the
+//      projector;
 //   3. grab the scan frame (pattern on) and the reference frame (pattern off, same pose), scan;
-//   4. track every further frame, draw virtual content over it (PNGs), print state, fps and inliers
-//      once a second; optionally record everything (--record) and write the poses (--poses).
+//   4. track every further frame, draw virtual content over it, live in a window when there is a
+//      display (SDL2) or to PNGs when headless, print state, fps and inliers once a second;
+//      optionally record everything (--record), write a video (--video) and the poses (--poses).
 //
 // Exit codes: 0 done, 1 a runtime error (the message says what failed), 2 a bad command line.
 
 #include <gridlight/gridlight.h>
 
+#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -22,11 +25,22 @@
 #include <cstring>
 #include <filesystem>
 #include <iterator>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "windows.h"
+
 namespace {
+
+using gridlight_ar::LiveWindow;
+using gridlight_ar::PatternWindow;
+using gridlight_ar::Screen;
+using gridlight_ar::UserRequest;
+using gridlight_ar::WindowError;
+
+enum class WindowMode { kAuto, kOn, kOff };
 
 struct Args {
   std::string device, source, replay, rig, record, poses, video, out = "gridlight-ar-output";
@@ -38,6 +52,10 @@ struct Args {
   int settle = 10;         // camera frames dropped before each grab (exposure, projector latency)
   bool wait = true;        // wait for Enter on a terminal before grabbing
   bool overlays = true;
+  WindowMode window = WindowMode::kAuto;
+  int projector_display = -1;  // SDL display index; -1: write pattern.png instead
+  bool list_displays = false;
+  bool save_overlays = false;  // overlay PNGs as well as the live window
 };
 
 const char* const kUsage =
@@ -67,7 +85,16 @@ const char* const kUsage =
     "  --settle N           camera frames to drop before each grab (default 10)\n"
     "  --supersampling N    virtual rig samples per pixel per axis (default 2)\n"
     "  --no-wait            never wait for Enter\n"
-    "  --no-overlays        do not write overlay PNGs (poses and the status lines only)\n"
+    "  --no-overlays        do not draw overlays (poses and the status lines only)\n"
+    "\n"
+    "Windows (SDL2):\n"
+    "  --projector-display N  show the pattern full screen on display N (see --list-displays),\n"
+    "                       then plain white for the reference frame and the tracking\n"
+    "  --window             show the overlay live in a window (the default when DISPLAY or\n"
+    "                       WAYLAND_DISPLAY is set); Esc or closing it ends the run\n"
+    "  --headless           no windows: overlay_NNNN.png in --out (the default without a display)\n"
+    "  --save-overlays      with a window, write overlay_NNNN.png as well\n"
+    "  --list-displays      list the displays and exit\n"
     "  --help               this text\n";
 
 [[noreturn]] void usage_error(const std::string& message) {
@@ -103,9 +130,13 @@ Args parse(int argc, char** argv) {
     }
     if (f == "--no-wait") { a.wait = false; continue; }
     if (f == "--no-overlays") { a.overlays = false; continue; }
+    if (f == "--window") { a.window = WindowMode::kOn; continue; }
+    if (f == "--headless") { a.window = WindowMode::kOff; continue; }
+    if (f == "--save-overlays") { a.save_overlays = true; continue; }
+    if (f == "--list-displays") { a.list_displays = true; continue; }
     static const char* const kValued[] = {"--device", "--source", "--replay", "--rig", "--record", "--poses", "--video", "--out",
                                           "--frames", "--supersampling", "--settle", "--fps", "--exposure-ms",
-                                          "--size", "--format"};
+                                          "--size", "--format", "--projector-display"};
     if (std::find(std::begin(kValued), std::end(kValued), f) == std::end(kValued)) {
       usage_error(f.rfind("-", 0) == 0 ? "unknown option '" + f + "'" : "unexpected argument '" + f + "'");
     }
@@ -122,6 +153,7 @@ Args parse(int argc, char** argv) {
     else if (f == "--frames") a.frames = parse_int(f, v, 0, 1000000);
     else if (f == "--supersampling") a.supersampling = parse_int(f, v, 1, 8);
     else if (f == "--settle") a.settle = parse_int(f, v, 0, 1000);
+    else if (f == "--projector-display") a.projector_display = parse_int(f, v, 0, 63);
     else if (f == "--fps") a.fps = parse_double(f, v, 0.1, 1000);
     else if (f == "--exposure-ms") a.exposure_ms = parse_double(f, v, 0.01, 10000);
     else if (f == "--size") {
@@ -139,6 +171,9 @@ Args parse(int argc, char** argv) {
   const int sources = !a.device.empty() + !a.source.empty() + !a.replay.empty();
   if (sources > 1) usage_error("give at most one of --device, --source and --replay");
   if (!a.record.empty() && a.record == a.replay) usage_error("--record and --replay name the same folder");
+  if (a.window == WindowMode::kOff && a.projector_display >= 0) {
+    usage_error("--headless and --projector-display ask for no window and a window");
+  }
   return a;
 }
 
@@ -186,12 +221,28 @@ std::string frame_path(const std::string& dir, const char* stem, int index) {
   return dir + "/" + name;
 }
 
-void wait_for_enter(const Args& a, const char* prompt) {
+void read_line() {
+  int c;
+  while ((c = std::getchar()) != '\n' && c != EOF) {
+  }
+}
+
+// With windows open, their events are handled while waiting (Enter or space in a window counts
+// as Enter, Esc or closing one stops the run), so that they stay responsive.
+void wait_for_enter(const Args& a, const char* prompt, Screen* screen) {
   if (!a.wait || a.device.empty() || !isatty(STDIN_FILENO)) return;
   std::printf("%s, then press Enter... ", prompt);
   std::fflush(stdout);
-  int c;
-  while ((c = std::getchar()) != '\n' && c != EOF) {
+  if (screen == nullptr) return read_line();
+  for (;;) {
+    pollfd in = {STDIN_FILENO, POLLIN, 0};
+    if (::poll(&in, 1, 50) > 0) return read_line();
+    const UserRequest r = screen->poll();
+    if (r == UserRequest::kStop) throw Failure{"stopped in the window before tracking (Esc or window closed)"};
+    if (r == UserRequest::kContinue) {
+      std::printf("\n");
+      return;
+    }
   }
 }
 
@@ -243,7 +294,53 @@ void write_pose(FILE* f, int has, const gridlight_pose& p) {
   for (double t : p.translation) std::fprintf(f, ",%.17g", t);
 }
 
+// The windows this run uses. Opened before anything is written, so that a missing display or a
+// wrong display index leaves nothing half-done behind.
+struct Windows {
+  std::unique_ptr<Screen> screen;
+  std::unique_ptr<PatternWindow> pattern;
+  std::unique_ptr<LiveWindow> live;
+};
+
+Windows open_windows(const Args& a) {
+  Windows w;
+  const bool asked = a.window == WindowMode::kOn || a.projector_display >= 0;
+  if (asked) {
+    w.screen = std::make_unique<Screen>();
+  } else if (a.window == WindowMode::kAuto && gridlight_ar::display_server_named()) {
+    if (!gridlight_ar::windows_built_in()) {
+      std::printf("window: none, this build has no SDL2; overlays go to PNGs\n");
+      return w;
+    }
+    try {
+      w.screen = std::make_unique<Screen>();
+    } catch (const WindowError& e) {
+      std::printf("window: none (%s); overlays go to PNGs\n", e.what());
+      return w;
+    }
+  } else {
+    return w;
+  }
+  std::printf("window: SDL video driver %s, %zu display(s)\n", w.screen->driver().c_str(), w.screen->displays().size());
+  if (a.projector_display >= 0) w.pattern = std::make_unique<PatternWindow>(*w.screen, a.projector_display);
+  // --headless never gets here: with a screen, the overlay is always shown live, on another
+  // display than the full-screen pattern when there is one.
+  const int displays = static_cast<int>(w.screen->displays().size());
+  const int live_display = a.projector_display == 0 && displays > 1 ? 1 : 0;
+  w.live = std::make_unique<LiveWindow>(*w.screen, "gridlight-ar", live_display);
+  return w;
+}
+
+std::string window_title(int32_t state, double fps, int inliers, int frame) {
+  char title[160];
+  std::snprintf(title, sizeof(title), "gridlight-ar: %s, %.1f fps, %d inliers (frame %d)",
+                gridlight_tracking_state_string(state), fps, inliers, frame);
+  return title;
+}
+
 int run(const Args& a) {
+  Windows windows = open_windows(a);
+  Screen* const screen = windows.screen.get();
   Handles h;
   // Warnings only (a camera control that could not be set...): errors come back from the failing
   // call with the same text, and the sample reports those itself.
@@ -317,7 +414,20 @@ int run(const Args& a) {
   const gridlight_image_view pattern_view = {pattern.data(), pw, ph, pw * 3, GRIDLIGHT_PIXEL_BGR8, 0.0};
   const std::string pattern_png = a.out + "/pattern.png";
   check(gridlight_image_write(&pattern_view, pattern_png.c_str()), "writing " + pattern_png);
-  std::printf("pattern: %s (%dx%d): show it full screen on the projector\n", pattern_png.c_str(), pw, ph);
+  if (windows.pattern) {
+    std::printf("pattern: %s (%dx%d)\n", pattern_png.c_str(), pw, ph);
+    windows.pattern->show(pattern_view);
+    std::printf("pattern: full screen on display %d (%dx%d)\n", a.projector_display, windows.pattern->width(),
+                windows.pattern->height());
+    if (windows.pattern->width() != pw || windows.pattern->height() != ph) {
+      std::fprintf(stderr,
+                   "gridlight-ar: warning: display %d is %dx%d but the rig's projector is %dx%d: the pattern is "
+                   "stretched to the display; set the projector's mode to %dx%d for the calibration to hold\n",
+                   a.projector_display, windows.pattern->width(), windows.pattern->height(), pw, ph, pw, ph);
+    }
+  } else {
+    std::printf("pattern: %s (%dx%d): show it full screen on the projector\n", pattern_png.c_str(), pw, ph);
+  }
 
   // Scan frame and reference frame, from the same pose.
   gridlight_image_view view;
@@ -338,10 +448,19 @@ int run(const Args& a) {
     check(gridlight_image_write(&view, path.c_str()), "writing " + path);
     std::printf("scan: grabbed the %s (frame %llu)\n", what, static_cast<unsigned long long>(fi.sequence));
   };
-  wait_for_enter(a, "Put pattern.png full screen on the projector and hold the camera still");
+  wait_for_enter(a,
+                 windows.pattern ? "The pattern is on the projector: hold the camera still"
+                                 : "Put pattern.png full screen on the projector and hold the camera still",
+                 screen);
   grab("scan_frame", scan_pixels, scan_view);
   if (is_virtual) check(gridlight_source_set_projector(h.source, GRIDLIGHT_PROJECT_WHITE), "projector to white");
-  wait_for_enter(a, "Switch the projector to plain white (or off), camera still where it was");
+  if (windows.pattern) {
+    // The projector goes white by itself: no second prompt, the camera stays where it was.
+    windows.pattern->show_white();
+    std::printf("pattern: display %d plain white for the reference frame\n", a.projector_display);
+  } else {
+    wait_for_enter(a, "Switch the projector to plain white (or off), camera still where it was", screen);
+  }
   grab("reference_frame", reference_pixels, reference_view);
 
   check(gridlight_session_create(h.rig, nullptr, &h.session), "creating the session");
@@ -367,7 +486,12 @@ int run(const Args& a) {
     check(gridlight_renderer_add_shape(h.renderer, GRIDLIGHT_SHAPE_AXES, 80.0, world_from_axes, nullptr), "adding the axes");
     check(gridlight_renderer_set_occluder(h.renderer, h.scan), "setting the occluder");
   }
-  wait_for_enter(a, "Scanned. Tracking next: move the camera slowly");
+  wait_for_enter(a, "Scanned. Tracking next: move the camera slowly", screen);
+  const bool write_overlays = !windows.live || a.save_overlays;
+  if (windows.live) {
+    std::printf("window: showing the overlay live (Esc or closing the window ends the run)%s\n",
+                write_overlays ? "; overlay PNGs too" : "");
+  }
 
   FileCloser poses;
   if (!a.poses.empty()) {
@@ -393,8 +517,13 @@ int run(const Args& a) {
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
   auto window_start = start;
-  bool device_lost = false;
+  bool device_lost = false, stopped = false;
+  double last_fps = 0.0;
   while (a.frames == 0 || frames < a.frames) {
+    if (screen != nullptr && screen->poll() == UserRequest::kStop) {
+      stopped = true;
+      break;
+    }
     const int32_t s = read_frame(h.source, 0, &view, &fi);
     if (s == GRIDLIGHT_ERROR_END_OF_STREAM) break;
     if (s == GRIDLIGHT_ERROR_DEVICE_LOST) {
@@ -426,9 +555,12 @@ int run(const Args& a) {
               "drawing the overlay");
         const gridlight_image_view ov = {overlay.data(), camera.width, camera.height, camera.width * 3,
                                          GRIDLIGHT_PIXEL_BGR8, view.timestamp};
-        const std::string path = frame_path(a.out, "overlay", frames);
-        check(gridlight_image_write(&ov, path.c_str()), "writing " + path);
+        if (write_overlays) {
+          const std::string path = frame_path(a.out, "overlay", frames);
+          check(gridlight_image_write(&ov, path.c_str()), "writing " + path);
+        }
         if (h.video) check(gridlight_video_writer_write(h.video, &ov), "writing the video");
+        if (windows.live) windows.live->show(ov);
       }
       if (fi.has_pose) {
         double ce[3], cg[3];
@@ -439,8 +571,9 @@ int run(const Args& a) {
                                             (ce[2] - cg[2]) * (ce[2] - cg[2])));
       }
     }
-    if (h.video && !(r.has_pose && h.renderer)) {
-      check(gridlight_video_writer_write(h.video, &view), "writing the video");
+    if (!(r.has_pose && h.renderer)) {
+      if (h.video) check(gridlight_video_writer_write(h.video, &view), "writing the video");
+      if (windows.live) windows.live->show(view);
     }
     if (poses.f) {
       std::fprintf(poses.f, "%d,%.17g,%s,%s,%d,%.17g", frames, fi.timestamp, gridlight_tracking_state_string(r.state),
@@ -454,6 +587,11 @@ int run(const Args& a) {
     state = r.state;
     inliers = r.inliers;
     const double window = std::chrono::duration<double>(clock::now() - window_start).count();
+    if (window >= 1.0) last_fps = window_frames / window;
+    if (windows.live) {
+      const double fps = last_fps > 0 ? last_fps : (window > 0 ? window_frames / window : 0.0);
+      windows.live->set_title(window_title(state, fps, inliers, frames));
+    }
     if (window >= 1.0) {
       std::printf("frame %d: %s, %.1f fps, %d inliers%s%s\n", frames, gridlight_tracking_state_string(state),
                   window_frames / window, inliers, r.reason != GRIDLIGHT_REASON_NONE ? ", " : "",
@@ -463,6 +601,7 @@ int run(const Args& a) {
       window_frames = 0;
     }
   }
+  if (stopped) std::printf("window: closed after %d frames; finishing\n", frames);
   if (h.recorder) check(gridlight_recorder_finish(h.recorder), "finishing the recording");
   if (h.video) check(gridlight_video_writer_finish(h.video), "finishing the video " + a.video);
   const double seconds = std::chrono::duration<double>(clock::now() - start).count();
@@ -472,7 +611,7 @@ int run(const Args& a) {
     std::printf("against the source's poses: median rotation error %.3f deg, median position error %.2f (rig units)\n",
                 median(rotation_errors), median(position_errors));
   }
-  if (h.renderer) std::printf("overlays: %s/overlay_NNNN.png\n", a.out.c_str());
+  if (h.renderer && write_overlays) std::printf("overlays: %s/overlay_NNNN.png\n", a.out.c_str());
   if (h.video) std::printf("video: %s (%d frames)\n", a.video.c_str(), frames);
   if (!a.record.empty()) std::printf("recording: %s (replay with --replay %s)\n", a.record.c_str(), a.record.c_str());
   if (device_lost) return 1;
@@ -484,9 +623,18 @@ int run(const Args& a) {
 int main(int argc, char** argv) {
   const Args args = parse(argc, argv);
   try {
+    if (args.list_displays) {
+      Screen screen;
+      std::printf("SDL video driver %s, %zu display(s):\n%s", screen.driver().c_str(), screen.displays().size(),
+                  screen.describe_displays().c_str());
+      return 0;
+    }
     return run(args);
   } catch (const Failure& f) {
     std::fprintf(stderr, "gridlight-ar: %s\n", f.message.c_str());
+    return 1;
+  } catch (const WindowError& e) {
+    std::fprintf(stderr, "gridlight-ar: %s\n", e.what());
     return 1;
   }
 }

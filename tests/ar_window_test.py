@@ -1,0 +1,198 @@
+#!/usr/bin/env python3
+"""gridlight-ar's windows (SDL2) under Xvfb (standard library only).
+
+  ar_window_test.py GRIDLIGHT_AR WORK_DIR SDL2
+
+SDL2 is ON or OFF: whether CMake built gridlight-ar with SDL2. Exits 77 (ctest's skip) only when
+SDL2 was not built in or Xvfb is not installed; scripts/install-deps.sh installs both.
+
+On a private Xvfb server, on the virtual rig:
+  - `--window --projector-display 0` takes the window path (the pattern full screen, the overlay
+    live) and tracks to the same poses, digit for digit, as `--headless`; a run with neither
+    flag picks the window by itself because DISPLAY is set;
+  - with xdotool installed, Esc in the live window ends a run cleanly: exit 0, the recording and
+    the video finished;
+  - `--list-displays` lists the server's display; a display index it does not have is refused with
+    the list, before anything is written.
+Without any display, `--window` and `--list-displays` fail with the drivers tried, writing nothing.
+"""
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from ar_sample_test import avi_video_frames  # noqa: E402
+
+FRAMES = 5
+SKIP = 77
+
+
+def clean_env(display=None):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER")}
+    if display:
+        env["DISPLAY"] = display
+    return env
+
+
+def run(cmd, env, expect_rc=0):
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+                       env=env, timeout=240)
+    if p.returncode != expect_rc:
+        sys.exit(f"FAIL: {' '.join(cmd)} exited {p.returncode}, expected {expect_rc}\n{p.stdout}\n{p.stderr}")
+    return p
+
+
+def start_xvfb(xvfb):
+    """A server on a free display number: Xvfb picks it and writes it to the pipe (-displayfd)."""
+    read_fd, write_fd = os.pipe()
+    server = subprocess.Popen([xvfb, "-displayfd", str(write_fd), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                              pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    os.close(write_fd)
+    number = b""
+    deadline = time.time() + 30
+    while not number.endswith(b"\n") and time.time() < deadline:
+        chunk = os.read(read_fd, 16)
+        if not chunk:
+            break
+        number += chunk
+    os.close(read_fd)
+    if not number.strip().isdigit():
+        server.kill()
+        _, err = server.communicate()
+        sys.exit(f"FAIL: Xvfb did not start: {err.decode(errors='replace')}")
+    return server, ":" + number.strip().decode()
+
+
+def must_contain(text, needles, what):
+    for n in needles:
+        if n not in text:
+            sys.exit(f"FAIL: {what} has no '{n}':\n{text}")
+
+
+def without_display(exe, work):
+    if any(os.path.exists(f"/dev/dri/card{i}") for i in range(4)):
+        # SDL's kmsdrm driver could open a window on the console here, so there is a display after all.
+        print("no-display errors not checked: this machine has a DRM device (/dev/dri)")
+        return
+    env = clean_env()
+    for args in (["--window", "--out", f"{work}/no-display"], ["--list-displays"]):
+        p = run([exe] + args, env, 1)
+        must_contain(p.stderr, ["no display to open a window on", "x11 (DISPLAY is not set)",
+                                "wayland (WAYLAND_DISPLAY is not set)", "kmsdrm"], f"{args} without a display")
+    if os.path.exists(f"{work}/no-display"):
+        sys.exit("FAIL: --window without a display still created its output folder")
+    print("without a display: --window and --list-displays refused, naming the drivers tried")
+
+
+def main(exe, work, sdl2):
+    if sdl2 != "ON":
+        print("SKIP: gridlight-ar was built without SDL2 (libsdl2-dev was not installed when CMake ran)")
+        return SKIP
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        print("SKIP: Xvfb is not installed (Debian package xvfb)")
+        return SKIP
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+
+    run([exe, "--headless", "--projector-display", "0"], clean_env(), 2)
+    without_display(exe, work)
+
+    server, display = start_xvfb(xvfb)
+    try:
+        env = clean_env(display)
+        p = run([exe, "--list-displays"], env)
+        must_contain(p.stdout, ["SDL video driver x11, 1 display(s)", "  0: ", "1280x800 at (0,0)"], "--list-displays")
+
+        p = run([exe, "--projector-display", "7", "--out", f"{work}/bad-display"], env, 1)
+        must_contain(p.stderr, ["there is no display 7", "  0: ", "1280x800"], "a wrong display index's error")
+        if os.path.exists(f"{work}/bad-display"):
+            sys.exit("FAIL: a wrong display index still created the output folder")
+
+        common = ["--frames", str(FRAMES), "--supersampling", "1"]
+        p = run([exe] + common + ["--headless", "--out", f"{work}/headless", "--poses", f"{work}/headless.csv"], env)
+        if "window:" in p.stdout:
+            sys.exit(f"FAIL: --headless took a window:\n{p.stdout}")
+
+        p = run([exe] + common + ["--window", "--projector-display", "0", "--out", f"{work}/window", "--poses",
+                                  f"{work}/window.csv"], env)
+        print(p.stdout)
+        must_contain(p.stdout, ["window: SDL video driver x11", "pattern: full screen on display 0 (1280x800)",
+                                "pattern: display 0 plain white for the reference frame",
+                                "window: showing the overlay live", f"tracked {FRAMES} of {FRAMES} frames"],
+                     "the --window run")
+        if any(f.startswith("overlay_") for f in os.listdir(f"{work}/window")):
+            sys.exit("FAIL: the window run wrote overlay PNGs without --save-overlays")
+
+        # The virtual rig spreads its orbit over --frames: the same count gives the same frames.
+        p = run([exe] + common + ["--out", f"{work}/auto", "--poses", f"{work}/auto.csv"], env)
+        must_contain(p.stdout, ["window: showing the overlay live"], "a run with DISPLAY set and no flag")
+
+        headless = open(f"{work}/headless.csv").read().splitlines()
+        window = open(f"{work}/window.csv").read().splitlines()
+        auto = open(f"{work}/auto.csv").read().splitlines()
+        if len(headless) != FRAMES + 1 or window != headless:
+            sys.exit(f"FAIL: the window run's poses differ from the headless run's:\n{window}\n{headless}")
+        if auto != headless:
+            sys.exit(f"FAIL: the automatic window run's poses differ from the headless run's:\n{auto}\n{headless}")
+        print(f"poses: the --window run and the headless run agree on all {FRAMES} frames, digit for digit")
+
+        escape_ends_the_run(exe, work, env)
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    print("PASS")
+    return 0
+
+
+def escape_ends_the_run(exe, work, env):
+    xdotool = shutil.which("xdotool")
+    if xdotool is None:
+        print("Esc not checked: xdotool is not installed")
+        return
+    log = open(f"{work}/escape.log", "w+")
+    app = subprocess.Popen([exe, "--window", "--frames", "0", "--supersampling", "1", "--out", f"{work}/escape",
+                            "--record", f"{work}/escape-recording", "--video", f"{work}/escape.avi"],
+                           stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and app.poll() is None:
+            log.seek(0)
+            text = log.read()
+            if "frame " in text and " fps, " in text:  # tracking, with the window up
+                break
+            time.sleep(0.2)
+        found = subprocess.run([xdotool, "search", "--name", "^gridlight-ar: "], stdout=subprocess.PIPE, text=True,
+                               env=env)
+        ids = found.stdout.split()
+        if not ids:
+            sys.exit("FAIL: no live window titled 'gridlight-ar: ...' while tracking")
+        subprocess.run([xdotool, "windowfocus", "--sync", ids[0], "key", "Escape"], env=env, check=True)
+        rc = app.wait(timeout=60)
+    finally:
+        if app.poll() is None:
+            app.kill()
+            app.wait()
+    log.seek(0)
+    text = log.read()
+    log.close()
+    if rc != 0:
+        sys.exit(f"FAIL: Esc: exit {rc}\n{text}")
+    must_contain(text, ["window: closed after", "recording: "], "the run ended with Esc")
+    manifest = open(f"{work}/escape-recording/manifest.yml").read()
+    if "complete: 1" not in manifest:
+        sys.exit(f"FAIL: the recording of the run ended with Esc is not finished:\n{manifest}")
+    closed = next(line for line in text.splitlines() if line.startswith("window: closed after"))
+    tracked = int(closed.split()[3])
+    video_frames = avi_video_frames(f"{work}/escape.avi")
+    if tracked < 1 or video_frames != tracked:
+        sys.exit(f"FAIL: the run ended with Esc after {tracked} frames, its video has {video_frames}")
+    print(f"Esc in the live window after {tracked} frames: exit 0, recording complete, video of {video_frames} frames")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 4:
+        sys.exit(__doc__)
+    sys.exit(main(*sys.argv[1:]))
