@@ -13,7 +13,9 @@ On a private Xvfb server, on the virtual rig:
   - with xdotool installed, Esc in the live window ends a run cleanly: exit 0, the recording and
     the video finished;
   - `--list-displays` lists the server's display; a display index it does not have is refused with
-    the list, before anything is written.
+    the list, before anything is written;
+  - with two X screens (two SDL displays at the same origin) the pattern on the second is refused:
+    SDL 2 would put it on the first.
 Without any display, `--window` and `--list-displays` fail with the drivers tried, writing nothing.
 """
 import os
@@ -44,11 +46,13 @@ def run(cmd, env, expect_rc=0):
     return p
 
 
-def start_xvfb(xvfb):
+def start_xvfb(xvfb, screens=("1280x800x24",)):
     """A server on a free display number: Xvfb picks it and writes it to the pipe (-displayfd)."""
     read_fd, write_fd = os.pipe()
-    server = subprocess.Popen([xvfb, "-displayfd", str(write_fd), "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-                              pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    args = [xvfb, "-displayfd", str(write_fd), "-nolisten", "tcp"]
+    for i, size in enumerate(screens):
+        args += ["-screen", str(i), size]
+    server = subprocess.Popen(args, pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     os.close(write_fd)
     number = b""
     deadline = time.time() + 30
@@ -143,8 +147,27 @@ def main(exe, work, sdl2):
     finally:
         server.terminate()
         server.wait(timeout=30)
+    separate_x_screens(exe, work, xvfb)
     print("PASS")
     return 0
+
+
+def separate_x_screens(exe, work, xvfb):
+    """Two X screens are two SDL displays that SDL 2 cannot put a window on but the first: the
+    pattern must not go to the wrong one in silence."""
+    server, display = start_xvfb(xvfb, ("1024x768x24", "800x600x24"))
+    try:
+        env = clean_env(display)
+        p = run([exe, "--list-displays"], env)
+        must_contain(p.stdout, ["2 display(s)", "  0: ", "1024x768", "  1: ", "800x600"], "--list-displays, two screens")
+        p = run([exe, "--projector-display", "1", "--frames", "1", "--supersampling", "1", "--out", f"{work}/screen-1"],
+                env, 1)
+        must_contain(p.stderr, ["the pattern window opened on display 0, not on display 1"],
+                     "the pattern on a second X screen")
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    print("two X screens: the pattern on the second is refused with a reason")
 
 
 def escape_ends_the_run(exe, work, env):

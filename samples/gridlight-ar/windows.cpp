@@ -240,6 +240,15 @@ struct PatternWindow::Impl {
       }
       SDL_Delay(10);
     }
+    // SDL 2 places windows by desktop position: displays that are separate X screens (all at
+    // (0,0)) all land on the first. Better a clear error than the pattern on the wrong screen.
+    const int at = SDL_GetWindowDisplayIndex(canvas->window);
+    if (at >= 0 && at != display) {
+      throw WindowError("the pattern window opened on display " + std::to_string(at) + ", not on display " +
+                        std::to_string(display) +
+                        ": SDL reaches only displays that are parts of one desktop (e.g. xrandr --output "
+                        "PROJECTOR --right-of SCREEN), not separate X screens");
+    }
     // The frame is with the display server now; the projector itself lags by a frame or more.
     SDL_Delay(static_cast<Uint32>(latency_ms));
     canvas->draw(with_texture, grey);
