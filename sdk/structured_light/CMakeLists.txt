@@ -8,6 +8,7 @@ gridlight_add_library(gridlight_structured_light
     src/grid_topology.cpp
     src/stripe_indexing.cpp
     src/epipolar_decoding.cpp
+    src/node_propagation.cpp
     src/grid_decoder.cpp
     src/reconstruction.cpp
     src/scanner.cpp

@@ -11,6 +11,7 @@
 #include "epipolar_decoding.hpp"
 #include "gridlight/core/error.hpp"
 #include "grid_topology.hpp"
+#include "node_propagation.hpp"
 #include "stripe_colours.hpp"
 #include "stripe_detection.hpp"
 #include "stripe_indexing.hpp"
@@ -160,26 +161,32 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   refine(hcurves, topo.horizontal_links, expected_rows, hcentres, false, row_of);
   timer.lap(result.timings, "code");
 
-  if (rig && options.epipolar_decoding) {
+  // Undistorted crossings and projector nodes, for the two rig-only stages that test labels
+  // against the epipolar lines (set decoding here, node propagation below).
+  std::vector<cv::Point2d> cross_u;
+  cv::Mat prj_u;
+  if (rig && (options.epipolar_decoding || options.node_propagation)) {
     std::vector<cv::Point2d> cam;
     cam.reserve(topo.crossings.size());
     for (const detail::Crossing& cr : topo.crossings) cam.push_back(cr.pos);
-    const std::vector<cv::Point2d> cam_u = undistort_pixels(rig->camera, cam);
+    cross_u = undistort_pixels(rig->camera, cam);
     std::vector<cv::Point2d> prj;
     prj.reserve(static_cast<size_t>(pattern.visible_rows) * pattern.visible_cols);
     for (int j = 0; j < pattern.visible_rows; ++j)
       for (int i = 0; i < pattern.visible_cols; ++i) prj.push_back(pattern.projector_pixel(i, j));
     const std::vector<cv::Point2d> prj_list = undistort_pixels(rig->projector, prj);
-    cv::Mat prj_u(pattern.visible_rows, pattern.visible_cols, CV_64FC2);
+    prj_u.create(pattern.visible_rows, pattern.visible_cols, CV_64FC2);
     for (int j = 0; j < pattern.visible_rows; ++j)
       for (int i = 0; i < pattern.visible_cols; ++i) {
         const cv::Point2d& p = prj_list[static_cast<size_t>(j) * pattern.visible_cols + i];
         prj_u.at<cv::Vec2d>(j, i) = cv::Vec2d(p.x, p.y);
       }
+  }
+  if (rig && options.epipolar_decoding) {
     detail::EpipolarDecodingParams ep;
     ep.max_epipolar_px = options.max_epipolar_px;
-    detail::decode_with_epipolar(vcurves, hcurves, topo.crossings, cam_u, prj_u, fundamental, expected_cols, expected_rows, ep,
-                                 col_of, row_of);
+    detail::decode_with_epipolar(vcurves, hcurves, topo.crossings, cross_u, prj_u, fundamental, expected_cols, expected_rows,
+                                 ep, col_of, row_of);
     timer.lap(result.timings, "epipolar decoding");
   }
 
@@ -284,6 +291,10 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     merged.cam_px = mean;
     for (int k : group) merged.confidence = std::max(merged.confidence, nodes[k].confidence);
     unique.push_back(merged);
+    // Only the claims merged into the node carry its label on (the ones dropped off their
+    // epipolar lines are free for the node propagation below).
+    sources.clear();
+    for (int k : group) sources.push_back(node_candidate[k]);
     unique_candidates.push_back(sources);
   }
   timer.lap(result.timings, "nodes");
@@ -295,6 +306,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     const std::vector<cv::Point2d> cam_u = undistort_pixels(rig->camera, cam);
     const std::vector<cv::Point2d> prj_u = undistort_pixels(rig->projector, prj);
     std::vector<GridNode> kept;
+    std::vector<std::vector<int>> kept_candidates;
     for (size_t k = 0; k < unique.size(); ++k) {
       unique[k].epipolar_px = epipolar_distance(fundamental, cam_u[k], prj_u[k]);
       const bool three_armed = three_armed_keys.count({unique[k].row, unique[k].col}) > 0;
@@ -308,9 +320,43 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
         continue;
       }
       kept.push_back(unique[k]);
+      kept_candidates.push_back(unique_candidates[k]);
     }
     unique.swap(kept);
+    unique_candidates.swap(kept_candidates);
     timer.lap(result.timings, "epipolar");
+  }
+
+  int propagated = 0;  // candidates counted as rejected above that got their label here
+  if (rig && options.node_propagation) {
+    std::vector<int> label_col(topo.crossings.size(), -1), label_row(topo.crossings.size(), -1);
+    for (size_t k = 0; k < unique.size(); ++k)
+      for (int c : unique_candidates[k]) label_col[c] = unique[k].col, label_row[c] = unique[k].row;
+    detail::NodePropagationParams np;
+    np.max_epipolar_px = options.max_epipolar_px;
+    np.three_arm_max_epipolar_px = options.require_four_arms ? options.three_arm_max_epipolar_px : options.max_epipolar_px;
+    np.max_spacing_ratio = options.max_spacing_ratio;
+    const std::vector<detail::PropagatedLabel> added =
+        detail::propagate_labels(vcurves, hcurves, topo.crossings, cross_u, prj_u, fundamental, expected_cols, expected_rows,
+                                 np, label_col, label_row);
+    for (const detail::PropagatedLabel& p : added) {
+      GridNode node;
+      node.cam_px = topo.crossings[p.crossing].pos;
+      node.col = p.col;
+      node.row = p.row;
+      node.prj_px = pattern.projector_pixel(p.col, p.row);
+      // Not read from its own stripes' code: half the confidence of a coded node at best.
+      node.confidence = 0.125 * p.support;
+      node.amended = true;
+      node.epipolar_px = p.epipolar_px;
+      unique.push_back(node);
+      if (trace) {
+        CandidateTrace& t = trace->candidates[p.crossing];
+        t.col = p.col, t.row = p.row, t.epipolar_px = p.epipolar_px, t.fate = CandidateFate::kKept;
+      }
+    }
+    propagated = static_cast<int>(added.size());
+    timer.lap(result.timings, "propagation");
   }
 
   std::sort(unique.begin(), unique.end(),
@@ -320,7 +366,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   result.counts.amended = static_cast<int>(std::count_if(result.nodes.begin(), result.nodes.end(),
                                                          [](const GridNode& n) { return n.amended; }));
   result.counts.rejected_epipolar = rejected_epipolar;
-  result.counts.rejected = undecoded + duplicates + rejected_epipolar;
+  result.counts.rejected = std::max(0, undecoded + duplicates + rejected_epipolar - propagated);
   if (result.nodes.empty()) result.reason = "no grid node could be decoded (pattern absent, unreadable or not this pattern)";
   return result;
 }

@@ -76,6 +76,11 @@ struct GridDecoderOptions {
   // re-decode sets whose offset most of their crossings' epipolar lines contradict, at the offset
   // those lines agree on (when the set's own colours do not contradict it).
   bool epipolar_decoding = true;
+  // Rig only: a crossing left unlabelled (its stripe got no index, or an index that lost to
+  // another claim or to the epipolar test) takes the label its decoded grid neighbours imply,
+  // when they agree, the label is free, on its epipolar line (the labels one stripe off are not)
+  // and its stripes' colours do not contradict it.
+  bool node_propagation = true;
   // Keep only crossings where both stripes continue on both sides (two samples each within
   // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
   // a three-armed "crossing" of two unrelated stripes; its label would be wrong.

@@ -1,0 +1,48 @@
+#pragma once
+// Stage 6b of the decoder (rig only): labels of crossings from their decoded grid neighbours.
+// Internal to gridlight_structured_light.
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+#include "grid_topology.hpp"
+#include "stripe_detection.hpp"
+
+namespace gridlight::detail {
+
+struct NodePropagationParams {
+  double max_epipolar_px = 2.0;         // the proposed label must lie this close to the line ...
+  double three_arm_max_epipolar_px = 0.75;  // ... this close for a three-armed crossing
+  // ... and the labels one stripe off in either family this far at least: the neighbours only
+  // fix the label up to the stripe the propagation may have skipped or doubled.
+  double min_alternative_px = 4.0;
+  double max_spacing_ratio = 1.5;  // a step to a neighbour must be as long as the curve's others
+  int rounds = 6;                  // labelled crossings teach their neighbours in turn
+};
+
+struct PropagatedLabel {
+  int crossing = -1;
+  int col = -1, row = -1;
+  int support = 0;         // neighbours that proposed this label
+  double epipolar_px = 0;  // of the label at the crossing
+};
+
+// The set decoding labels whole stripes, so a crossing whose stripe got no index, or an index
+// that lost to another claim or to the epipolar test, stays unlabelled even when the crossings
+// beside it on both its stripes are decoded. Here each unlabelled crossing takes the label its
+// decoded neighbours along its two curves imply (west + 1 column, north + 1 row, ...) when they
+// agree, no other crossing holds that label, it lies on the crossing's epipolar line while the
+// labels one stripe off do not, and its stripes' colours do not contradict it. Repeated, so a
+// label travels along a stripe that was never indexed.
+// `label_col/label_row[k]`: label of crossing k (-1 when none), updated in place for the ones
+// returned; `cam_u`: undistorted camera pixel of each crossing; `prj_u(row, col)`: undistorted
+// projector pixel of node (col, row) (CV_64FC2); `expected_cols/rows[i]`: colour label of stripe i.
+std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vcurves, const std::vector<StripeCurve>& hcurves,
+                                              const std::vector<Crossing>& crossings, const std::vector<cv::Point2d>& cam_u,
+                                              const cv::Mat& prj_u, const cv::Matx33d& fundamental,
+                                              const std::vector<int>& expected_cols, const std::vector<int>& expected_rows,
+                                              const NodePropagationParams& params, std::vector<int>& label_col,
+                                              std::vector<int>& label_row);
+
+}  // namespace gridlight::detail
