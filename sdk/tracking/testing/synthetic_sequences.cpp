@@ -41,6 +41,14 @@ RigidTransform roll_about_view(const RigidTransform& cam_from_world, double roll
 
 }  // namespace
 
+const char* to_string(MapSource source) {
+  switch (source) {
+    case MapSource::kScanner: return "scanner";
+    case MapSource::kGroundTruthDepth: return "ground-truth depth (diagnostic)";
+  }
+  return "?";
+}
+
 const char* to_string(SequenceKind kind) {
   switch (kind) {
     case SequenceKind::kOrbit: return "orbit";
@@ -64,6 +72,8 @@ SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling) :
   pattern_ = std::make_unique<sim::VirtualRig>(rig_, scene.scene, dark);
   white_ = cv::Mat(rig_.projector.image_size, CV_8UC3, cv::Scalar::all(255));
   reference_ = scene_->render(white_, RigidTransform{}, 1000000);
+  pattern_descriptor_ = make_pattern(rig_.projector.image_size);
+  pattern_frame_ = render_pattern_frame(render_pattern(pattern_descriptor_));
 }
 
 sim::RenderedFrame SyntheticWorld::reference() const { return reference_; }
@@ -77,6 +87,20 @@ ScanResult SyntheticWorld::ground_truth_scan() const {
   scan.depth = reference_.truth.depth.clone();
   scan.reason.clear();
   return scan;
+}
+
+std::unique_ptr<Session> make_scanned_session(const SyntheticWorld& world, SessionOptions options, MapSource source,
+                                              ScanResult* scan_out) {
+  std::unique_ptr<Session> session;
+  if (source == MapSource::kScanner) {
+    session = std::make_unique<Session>(world.rig(), world.scan_pattern(), std::move(options));
+  } else {
+    session = std::make_unique<Session>(world.rig(), std::move(options),
+                                        [&world](const cv::Mat&) { return world.ground_truth_scan(); });
+  }
+  ScanResult scan = session->scan(world.pattern_frame(), world.reference().image);
+  if (scan_out) *scan_out = std::move(scan);
+  return session;
 }
 
 namespace {

@@ -6,8 +6,10 @@
 // textured plane (Oxford graf) at 1.15 m; lit by the projector showing white (a tripod projector:
 // its light and shadows stay put while the camera moves). World = camera frame at scan time.
 //
-// The "scan" here is the virtual rig's ground-truth depth at the scan pose (ground_truth_scan): it
-// stands in for the structured-light scanner, which is measured on its own in sdk/structured_light.
+// The map is anchored, by default, on what the product does: the structured-light Scanner's scan of
+// the virtual rig's pattern frame (the SDK's colour grid, shot with the room light nearly off) via
+// Session::scan. The renderer's ground-truth depth (ground_truth_scan, MapSource::kGroundTruthDepth)
+// is kept only as a diagnostic: it separates tracking losses from scan losses.
 
 #include <opencv2/core.hpp>
 
@@ -18,12 +20,21 @@
 
 #include "gridlight/geometry/rig.hpp"
 #include "gridlight/sim/virtual_rig.hpp"
+#include "gridlight/structured_light/pattern.hpp"
 #include "gridlight/structured_light/scan_result.hpp"
+#include "gridlight/tracking/session.hpp"
 
 namespace gridlight::tracking_testing {
 
 enum class SequenceKind { kOrbit, kPushPull, kShake, kOcclusion, kNoise };
 const char* to_string(SequenceKind kind);
+
+// What a synthetic session's map is anchored on.
+enum class MapSource {
+  kScanner,           // the product path: Scanner on the rendered pattern frame (Session::scan)
+  kGroundTruthDepth,  // diagnostic only: the renderer's depth at the scan pose
+};
+const char* to_string(MapSource source);
 
 struct SyntheticFrame {
   cv::Mat image;                        // CV_8UC3, camera-sized
@@ -43,6 +54,10 @@ class SyntheticWorld {
   sim::RenderedFrame reference() const;
   // The scan-pose frame with the projector showing `projector_image` (e.g. the colour grid).
   cv::Mat render_pattern_frame(const cv::Mat& projector_image) const;
+  // The pattern the virtual projector shows for a scan (the SDK's colour grid for its size) and
+  // the scan-pose frame of it (rendered once).
+  const PatternDescriptor& scan_pattern() const { return pattern_descriptor_; }
+  const cv::Mat& pattern_frame() const { return pattern_frame_; }
   // The ground-truth depth of the reference pose packaged as a ScanResult (depth only).
   ScanResult ground_truth_scan() const;
 
@@ -65,6 +80,14 @@ class SyntheticWorld {
   std::unique_ptr<sim::VirtualRig> pattern_;
   cv::Mat white_;
   sim::RenderedFrame reference_;  // rendered once: scans and references reuse it
+  PatternDescriptor pattern_descriptor_;
+  cv::Mat pattern_frame_;
 };
+
+// A session whose map is built from `source` (for kScanner: Session::scan of the pattern frame and
+// the reference frame, the Scanner made for scan_pattern()). Throws what Session::scan throws (e.g.
+// InvalidArgument when the scan anchors too few keypoints). `scan_out`, when given, receives the scan.
+std::unique_ptr<Session> make_scanned_session(const SyntheticWorld& world, SessionOptions options, MapSource source,
+                                              ScanResult* scan_out = nullptr);
 
 }  // namespace gridlight::tracking_testing

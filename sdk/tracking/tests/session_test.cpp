@@ -49,8 +49,7 @@ TEST(Session, ScanWithoutAPatternIsAnInvalidState) {
 
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
 // frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
-// the identity. (The synthetic sequences still anchor their maps on the renderer's depth rather
-// than on the Scanner's scan of the head scene: see synthetic_sequences.hpp.)
+// the identity. (The synthetic sequences anchor theirs on the Scanner's scan of the head scene.)
 TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
@@ -68,6 +67,33 @@ TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
   ASSERT_TRUE(r.has_pose()) << to_string(r.reason);
   EXPECT_LT(rotation_error_deg(*r.cam_from_world, {}), 0.05);
   EXPECT_LT(cv::norm(r.cam_from_world->t), 1.0);
+}
+
+// The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh
+// get the depth of a local plane of scanned nodes. Measured against the renderer's depth: 44
+// extended points, median 0.009 %, max 0.21 % of depth (mesh points: median 0.033 %, max 0.24 %).
+// Without the flatness and gap checks (gap 2 spacings) some cross the head's silhouette (25 %).
+TEST(SurfaceMap, PlaneExtensionOfTheScannedHeadSceneIsAccurate) {
+  const auto session = tracking_testing::make_scanned_session(world(), {}, tracking_testing::MapSource::kScanner);
+  SessionOptions off;
+  off.map.extension_gap_spacings = 0;
+  const auto plain = tracking_testing::make_scanned_session(world(), off, tracking_testing::MapSource::kScanner);
+  EXPECT_EQ(plain->map_stats().extended, 0);
+  EXPECT_GE(session->map_stats().extended, 25);
+  EXPECT_EQ(session->map().size(), plain->map().size() + static_cast<std::size_t>(session->map_stats().extended));
+  const cv::Mat& truth = reference().truth.depth;
+  int extended = 0;
+  for (std::size_t i = 0; i < session->map().size(); ++i) {
+    const cv::KeyPoint& kp = session->map().keypoints[i];
+    bool in_plain = false;
+    for (const cv::KeyPoint& q : plain->map().keypoints) in_plain = in_plain || (q.pt == kp.pt && q.size == kp.size);
+    if (in_plain) continue;
+    ++extended;
+    double zt = 0;
+    ASSERT_TRUE(interpolate_depth(truth, kp.pt, &zt));
+    EXPECT_LT(std::abs(session->map().points[i].z - zt), 0.005 * zt) << kp.pt;
+  }
+  EXPECT_EQ(extended, session->map_stats().extended);
 }
 
 TEST(Session, WrongFramesAreInvalidArguments) {

@@ -9,7 +9,10 @@
 //            ground truth cam_b_from_cam_a = T_b * inverse(T_a) from camRvecs/camTvecs.
 //
 //   gridlight_track_rig_a_eval [--mode rotation|pairs|both] [--per-view 120] [--seed 1] [--views 1,2,..]
-//                              [--csv FILE] [--diagnose 1]
+//                              [--csv FILE] [--diagnose 1] [--ext-gap G]
+//   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
+//                 Rotation mode prints, per view, how far the map points lie from the board
+//                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
 //   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
 //                 keypoint at their true projection, their descriptor rank, and how many right ones
 //                 the ratio test, RANSAC, refinement and the final (guided) inliers keep.
@@ -40,7 +43,7 @@ bool g_diagnose = false;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
-double g_colocated_px = -1, g_max_sigma = -1;
+double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
 SessionOptions eval_options() {
   SessionOptions o;
@@ -56,6 +59,7 @@ SessionOptions eval_options() {
   if (g_support_inliers > 0) o.tracker.pose.min_support_inliers = g_support_inliers;
   if (g_colocated_px >= 0) o.tracker.pose.colocated_px = g_colocated_px;
   if (g_max_sigma >= 0) o.tracker.pose.max_position_sigma_percent = g_max_sigma;
+  if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
   return o;
 }
 
@@ -232,6 +236,46 @@ void print_losses(int view, const LossCounts& c) {
               reasons_summary(c.reasons).c_str());
 }
 
+std::vector<RigidTransform> board_poses() {
+  cv::FileStorage fs(kDir + "calibration.yml", cv::FileStorage::READ);
+  std::vector<RigidTransform> board_to_cam;
+  cv::FileNode rv = fs["camRvecs"], tv = fs["camTvecs"];
+  for (std::size_t i = 0; i < rv.size(); ++i) {
+    cv::Mat r, t;
+    rv[static_cast<int>(i)] >> r;
+    tv[static_cast<int>(i)] >> t;
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    board_to_cam.push_back(RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3))));
+  }
+  return board_to_cam;
+}
+
+// Distance of the map points from the calibrated board plane (board z = 0), in % of their depth,
+// for points on the scan's mesh and for plane-extension points apart: the extension's own error
+// against a ground truth (the board is flat; the calibration's board pose has its own error,
+// which the mesh points show).
+void print_board_plane_error(int view, const SurfaceMap& map, const ScanResult& scan,
+                             const std::vector<RigidTransform>& board_to_cam) {
+  if (view < 1 || view > static_cast<int>(board_to_cam.size())) return;
+  const RigidTransform board_from_cam = board_to_cam[view - 1].inverse();
+  std::vector<double> mesh, ext;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const cv::Point3d p(map.points[i].x, map.points[i].y, map.points[i].z);
+    const double err = 100.0 * std::abs(board_from_cam.apply(p).z) / p.z;
+    double z = 0;
+    (interpolate_depth(scan.depth, map.keypoints[i].pt, &z) ? mesh : ext).push_back(err);
+  }
+  auto q = [](std::vector<double> v, double f) -> double {
+    if (v.empty()) return NAN;
+    std::sort(v.begin(), v.end());
+    return v[static_cast<std::size_t>(f * (v.size() - 1))];
+  };
+  std::printf("    board-plane distance (%% of depth): mesh %zu median %.3f p95 %.3f max %.3f; extended %zu median "
+              "%.3f p95 %.3f max %.3f\n", mesh.size(), q(mesh, 0.5), q(mesh, 0.95), q(mesh, 1.0), ext.size(),
+              q(ext, 0.5), q(ext, 0.95), q(ext, 1.0));
+}
+
 bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
                   const std::vector<int>& views, std::ofstream& csv) {
   std::printf("== pure rotation: %d warped frames per view (yaw, pitch in +-12 deg, any roll)\n", per_view);
@@ -239,6 +283,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   bool pass = true;
   std::vector<double> all_rot, all_trans;
   std::vector<std::pair<int, LossCounts>> diagnosis;
+  const std::vector<RigidTransform> board_to_cam = board_poses();
+  int all_half = 0, all_posed_half = 0, all_gross = 0;
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
@@ -295,8 +341,12 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::printf("%02d  %4zu  %5d  %5d        %5d (%5.1f%%)  %7.3f  %7.3f  %8.3f   %4d   %s\n", view, session.map().size(),
                 per_view, half, posed_half, half ? 100.0 * posed_half / half : 0.0, median(rot), max_rot, median(trans),
                 gross, reasons_summary(reasons).c_str());
+    print_board_plane_error(view, session.map(), scan, board_to_cam);
     if (g_diagnose) diagnosis.emplace_back(view, losses);
+    all_gross += gross;
     if (view <= 9) {
+      all_half += half;
+      all_posed_half += posed_half;
       all_rot.insert(all_rot.end(), rot.begin(), rot.end());
       all_trans.insert(all_trans.end(), trans.begin(), trans.end());
       const bool ok = gross == 0 && half > 0 && posed_half >= 0.95 * half && median(rot) <= 0.2 && median(trans) <= 0.5;
@@ -315,23 +365,14 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
                 "final ok/all  outcome\n");
     for (const auto& [view, c] : diagnosis) print_losses(view, c);
   }
-  std::printf("views 01-09 pooled: rotation median %.3f deg, translation median %.3f%%\n", median(all_rot),
-              median(all_trans));
+  std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
+              "median %.3f%%; gross (all views) %d\n", all_posed_half, all_half,
+              all_half ? 100.0 * all_posed_half / all_half : 0.0, median(all_rot), median(all_trans), all_gross);
   return pass;
 }
 
 bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std::ofstream& csv) {
-  cv::FileStorage fs(kDir + "calibration.yml", cv::FileStorage::READ);
-  std::vector<RigidTransform> board_to_cam;
-  cv::FileNode rv = fs["camRvecs"], tv = fs["camTvecs"];
-  for (std::size_t i = 0; i < rv.size(); ++i) {
-    cv::Mat r, t;
-    rv[static_cast<int>(i)] >> r;
-    tv[static_cast<int>(i)] >> t;
-    r.convertTo(r, CV_64F);
-    t.convertTo(t, CV_64F);
-    board_to_cam.push_back(RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3))));
-  }
+  const std::vector<RigidTransform> board_to_cam = board_poses();
   if (board_to_cam.size() < 8) throw FileError(kDir + "calibration.yml", "camRvecs", "fewer than 8 views");
   std::printf("== board pairs: scan view a, track lightGrid of view b (independent); truth T_b * inverse(T_a)\n");
   std::printf(" a  b   truth-rot  state     inliers  rms    rot-err  trans-err%%  reason\n");
@@ -402,6 +443,7 @@ int main(int argc, char** argv) {
     else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());
     else if (a == "--ransac-px") g_ransac_px = std::atof(v.c_str());
     else if (a == "--max-rms") g_max_rms = std::atof(v.c_str());
+    else if (a == "--ext-gap") g_ext_gap = std::atof(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {

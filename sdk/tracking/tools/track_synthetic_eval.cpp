@@ -2,10 +2,16 @@
 // 5,000 noise frames, with and without KLT. Prints one table line per sequence and the verdict.
 //
 //   gridlight_track_synthetic_eval [--frames 300] [--noise 5000] [--klt 0|1|both] [--only orbit,shake]
-//                                  [--supersampling 2]
+//                                  [--supersampling 2] [--map scanner|truth] [--ext-gap G --ext-radius R]
+//
+// --map scanner (default): the map is anchored on the structured-light Scanner's scan of the
+// rendered pattern frame, as in the product. --map truth anchors it on the renderer's depth: a
+// diagnostic that separates scan losses from tracking losses, not the bar measurement.
 //                                  [--dump DIR] [--csv FILE]
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -23,7 +29,9 @@ using namespace gridlight::tracking_testing;
 
 int main(int argc, char** argv) {
   int frames = 300, noise = 5000, supersampling = 2;
-  std::string klt = "both", dump, csv, only;
+  const SurfaceMapOptions map_defaults;
+  double ext_gap = map_defaults.extension_gap_spacings, ext_radius = map_defaults.extension_radius_spacings;
+  std::string klt = "both", dump, csv, only, map = "scanner";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--frames") frames = std::atoi(v.c_str());
@@ -33,11 +41,19 @@ int main(int argc, char** argv) {
     else if (a == "--csv") csv = v;
     else if (a == "--only") only = v;
     else if (a == "--supersampling") supersampling = std::atoi(v.c_str());
+    else if (a == "--map") map = v;
+    else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
+    else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
     }
   }
+  if (map != "scanner" && map != "truth") {
+    std::fprintf(stderr, "--map must be scanner or truth, not %s\n", map.c_str());
+    return 2;
+  }
+  const MapSource source = map == "scanner" ? MapSource::kScanner : MapSource::kGroundTruthDepth;
   const SyntheticWorld world(GRIDLIGHT_DATA_DIR, supersampling);
   const sim::RenderedFrame ref = world.reference();
   if (!dump.empty()) cv::imwrite(dump + "/reference.png", ref.image);
@@ -52,17 +68,40 @@ int main(int argc, char** argv) {
   if (klt != "0") modes.push_back(1);
   std::vector<std::unique_ptr<Session>> sessions;
   std::vector<Session*> raw;
+  ScanResult scan;
   for (int use_klt : modes) {
     SessionOptions options;
     options.tracker.klt.enabled = use_klt != 0;
-    sessions.push_back(std::make_unique<Session>(world.rig(), options,
-                                                 [&](const cv::Mat&) { return world.ground_truth_scan(); }));
-    sessions.back()->scan(ref.image, ref.image);
+    options.map.extension_gap_spacings = ext_gap;
+    options.map.extension_radius_spacings = ext_radius;
+    sessions.push_back(make_scanned_session(world, options, source, &scan));
     raw.push_back(sessions.back().get());
   }
+  if (!dump.empty()) cv::imwrite(dump + "/pattern_frame.png", world.pattern_frame());
   const Session& first = *sessions.front();
-  std::printf("map: %zu points (%d detected, %d off surface, %d on depth edges)\n", first.map().size(),
-              first.map_stats().detected, first.map_stats().off_surface, first.map_stats().discontinuity);
+  int scanned_px = 0;
+  if (!scan.depth.empty()) scanned_px = cv::countNonZero(scan.depth > 0);
+  std::printf("map source: %s; scan: %zu nodes, %d depth pixels\n", to_string(source), scan.nodes.size(), scanned_px);
+  std::printf("map: %zu points (%d detected, %d off surface, %d on depth edges, %d of the kept on the plane extension)\n",
+              first.map().size(), first.map_stats().detected, first.map_stats().off_surface,
+              first.map_stats().discontinuity, first.map_stats().extended);
+  // Map-point depth error against the renderer's depth, for points on the scan's mesh and for the
+  // plane-extension ones apart (an extended point is one the mesh depth does not cover).
+  {
+    std::vector<double> mesh_err, ext_err;
+    for (std::size_t i = 0; i < first.map().size(); ++i) {
+      double zt = 0, zs = 0;
+      if (!interpolate_depth(ref.truth.depth, first.map().keypoints[i].pt, &zt)) continue;
+      const double err = 100.0 * std::abs(first.map().points[i].z - zt) / zt;
+      (interpolate_depth(scan.depth, first.map().keypoints[i].pt, &zs) ? mesh_err : ext_err).push_back(err);
+    }
+    for (auto* v : {&mesh_err, &ext_err}) std::sort(v->begin(), v->end());
+    auto q = [](const std::vector<double>& v, double f) { return v.empty() ? 0.0 : v[static_cast<std::size_t>(f * (v.size() - 1))]; };
+    std::printf("map depth error vs truth (%% of depth): mesh %zu points median %.3f p95 %.3f max %.3f; "
+                "extension %zu points median %.3f p95 %.3f max %.3f\n",
+                mesh_err.size(), q(mesh_err, 0.5), q(mesh_err, 0.95), q(mesh_err, 1.0), ext_err.size(), q(ext_err, 0.5),
+                q(ext_err, 0.95), q(ext_err, 1.0));
+  }
   for (SequenceKind kind : {SequenceKind::kOrbit, SequenceKind::kPushPull, SequenceKind::kShake,
                             SequenceKind::kOcclusion, SequenceKind::kNoise}) {
     if (!only.empty() && only.find(to_string(kind)) == std::string::npos) continue;

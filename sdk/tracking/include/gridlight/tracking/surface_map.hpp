@@ -9,6 +9,15 @@
 // `max_relative_depth_step` (a depth discontinuity: the blob straddles an occluding edge and its
 // 3D point would belong to neither side).
 //
+// Plane extension (from a scan, `extension_gap_spacings` > 0): the scan's mesh stops short of the
+// decoded nodes' hull and leaves holes, so many reference keypoints just outside it have no depth.
+// Such a keypoint is anchored on a plane fitted to the triangulated nodes around it, but only when
+// the nearest node lies within `extension_gap_spacings` node spacings (the scan's median distance
+// between neighbouring nodes), at least `extension_min_nodes` nodes lie within
+// `extension_radius_spacings` spacings and spread in both image directions, and the plane fits
+// them to `extension_max_rms` of their depth: a local extrapolation over a flat piece of
+// surface, never across a fold or an occluding edge (those nodes do not fit one plane).
+//
 // World frame = the camera frame at scan time (OpenCV axes: x right, y down, z forward), in the
 // rig's units. The map is a value type: copy it, save it, load it on another run.
 
@@ -30,6 +39,11 @@ struct SurfaceMapOptions {
   int discontinuity_radius_px = 3;
   // A map with fewer 3D-anchored keypoints than this is refused (InvalidArgument).
   int min_points = 30;
+  // Plane extension (see above); 0 turns it off. Only the ScanResult overload has the nodes.
+  double extension_gap_spacings = 1.0;
+  double extension_radius_spacings = 2.5;
+  int extension_min_nodes = 8;
+  double extension_max_rms = 0.002;  // plane-fit RMS (along the normal) over the median node depth
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -55,7 +69,8 @@ struct SurfaceMapStats {
   int detected = 0;          // keypoints from the detector
   int off_surface = 0;       // dropped: a neighbouring depth pixel is 0
   int discontinuity = 0;     // dropped: depth step inside the window
-  int kept = 0;
+  int kept = 0;              // includes `extended`
+  int extended = 0;          // kept off the mesh, anchored on a local plane of scanned nodes
 };
 
 // Depth (Z) at a sub-pixel position, bilinear; returns false when any of the four pixels is not on
@@ -69,7 +84,8 @@ SurfaceMap build_surface_map(const cv::Mat& reference, const cv::Mat& depth, con
                              cv::Feature2D& detector, const SurfaceMapOptions& options = {},
                              SurfaceMapStats* stats = nullptr, const std::string& units = "mm");
 
-// The same from a scan: uses scan.depth (a scan without one is refused: InvalidArgument).
+// The same from a scan: uses scan.depth (a scan without one is refused: InvalidArgument), and the
+// scan's triangulated nodes for the plane extension.
 SurfaceMap build_surface_map(const cv::Mat& reference, const ScanResult& scan, const CameraIntrinsics& camera,
                              cv::Feature2D& detector, const SurfaceMapOptions& options = {},
                              SurfaceMapStats* stats = nullptr, const std::string& units = "mm");
