@@ -107,15 +107,15 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
         if (distance(k, c2, r2) < params.min_alternative_px) unique = false;
       }
       if (!unique) continue;
-      // The crossing's own stripes must not read as other colours (a neighbour across an
+      // The crossing's own stripes must not both read as other colours: a neighbour across an
       // occlusion edge proposes a label shifted along the epipolar line, which the line cannot
-      // see but the De Bruijn colours usually can). A crossing between two agreeing neighbours
-      // on opposite sides is pinned by the grid itself: there a misread colour (the reason its
-      // stripe lost its index in the first place) does not count.
+      // see, but the De Bruijn colours of both families usually can. One misread stripe is
+      // allowed (that is often why it lost its index in the first place), two only for a
+      // crossing between two agreeing neighbours on opposite sides, which the grid pins down.
       const bool between = (from[0] && from[1]) || (from[2] && from[3]);
       const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
       const int mismatches = (vl >= 0 && vl != expected_cols[col]) + (hl >= 0 && hl != expected_rows[row]);
-      if (mismatches > 0 && !between) continue;
+      if (mismatches > 1 && !between) continue;
       proposals.push_back({k, col, row, count, d});
     }
     if (proposals.empty()) break;

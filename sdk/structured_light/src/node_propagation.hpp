@@ -33,7 +33,7 @@ struct PropagatedLabel {
 // beside it on both its stripes are decoded. Here each unlabelled crossing takes the label its
 // decoded neighbours along its two curves imply (west + 1 column, north + 1 row, ...) when they
 // agree, no other crossing holds that label, it lies on the crossing's epipolar line while the
-// labels one stripe off do not, and its stripes' colours do not contradict it. Repeated, so a
+// labels one stripe off do not, and not both its stripes read as other colours. Repeated, so a
 // label travels along a stripe that was never indexed.
 // `label_col/label_row[k]`: label of crossing k (-1 when none), updated in place for the ones
 // returned; `cam_u`: undistorted camera pixel of each crossing; `prj_u(row, col)`: undistorted

@@ -42,6 +42,9 @@
 //                at the offset the lines agree on, when the set's own colours do not contradict it.
 //  6. epipolar   With a rig, nodes farther than max_epipolar_px from their epipolar line are
 //                rejected; of two claims of one (col, row) far apart, the one off its line goes.
+//  6b. propagation (rig only) Crossings still unlabelled take the label their decoded grid
+//                neighbours imply, verified on the epipolar line, repeated so labels travel
+//                along stripes the code never indexed.
 
 #include <opencv2/core.hpp>
 
@@ -79,7 +82,7 @@ struct GridDecoderOptions {
   // Rig only: a crossing left unlabelled (its stripe got no index, or an index that lost to
   // another claim or to the epipolar test) takes the label its decoded grid neighbours imply,
   // when they agree, the label is free, on its epipolar line (the labels one stripe off are not)
-  // and its stripes' colours do not contradict it.
+  // and not both its stripes read as other colours.
   bool node_propagation = true;
   // Keep only crossings where both stripes continue on both sides (two samples each within
   // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
