@@ -16,3 +16,15 @@ endforeach()
 target_link_libraries(gridlight PRIVATE CLI11::CLI11 opencv_imgcodecs opencv_imgproc)
 gridlight_set_warnings(gridlight)
 set_target_properties(gridlight PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# `gridlight calibrate` on rig-a against the library's result (issue 9); the test lives with the
+# calibration module.
+if(TARGET gridlight_procam_calibration)
+  gridlight_add_test(procam_calibration_cli_test
+    SOURCES ${PROJECT_SOURCE_DIR}/sdk/calibration/procam/tests/procam_cli_test.cpp
+    LINKS gridlight_procam_calibration opencv_imgcodecs)
+  if(TARGET procam_calibration_cli_test)
+    target_compile_definitions(procam_calibration_cli_test PRIVATE GRIDLIGHT_CLI="$<TARGET_FILE:gridlight>")
+    add_dependencies(procam_calibration_cli_test gridlight)
+  endif()
+endif()

@@ -26,8 +26,8 @@ void put_intrinsics(const CameraIntrinsics& d, int nd, double* x) {
   for (int k = 0; k < nd; ++k) x[4 + k] = k < static_cast<int>(d.distortion.size()) ? d.distortion[static_cast<size_t>(k)] : 0.0;
 }
 
-void get_intrinsics(const double* x, int nd, CameraIntrinsics& d) {
-  d.fx = x[0], d.fy = x[1], d.cx = x[2], d.cy = x[3];
+void get_intrinsics(const double* x, int nd, bool tie_fy, CameraIntrinsics& d) {
+  d.fx = x[0], d.fy = tie_fy ? x[0] : x[1], d.cx = x[2], d.cy = x[3];
   if (static_cast<int>(d.distortion.size()) < nd) d.distortion.resize(static_cast<size_t>(nd), 0.0);
   for (int k = 0; k < nd; ++k) d.distortion[static_cast<size_t>(k)] = x[4 + k];
 }
@@ -80,6 +80,19 @@ class Problem {
     put_pose(rig.prj_from_cam, &x_[static_cast<size_t>(2 * L_.intrinsics())]);
     for (int v = 0; v < L_.views; ++v) put_pose(views[static_cast<size_t>(v)].cam_from_board, &x_[static_cast<size_t>(L_.view_offset(v))]);
     offsets_.assign(base_.size(), cv::Vec3d(0, 0, 0));
+    if (options.refine_points) {
+      const double w = 1.0 / (options.point_sigma * options.point_sigma);
+      prior_ = options.points_slide ? cv::Vec3d(0.0, 0.0, w) : cv::Vec3d(w, w, w);
+    }
+    projector_scale_ = std::sqrt(options.projector_weight);
+    free_.assign(static_cast<size_t>(L_.shared()), true);
+    const BundleLens* lenses[2] = {&options.camera, &options.projector};
+    for (int d = 0; d < 2; ++d) {
+      const int base = d * L_.intrinsics();
+      if (lenses[d]->tie_fy_to_fx) free_[static_cast<size_t>(base + 1)] = false;
+      if (lenses[d]->fix_principal_point) free_[static_cast<size_t>(base + 2)] = free_[static_cast<size_t>(base + 3)] = false;
+      if (!lenses[d]->tangential) free_[static_cast<size_t>(base + 6)] = free_[static_cast<size_t>(base + 7)] = false;
+    }
   }
 
   int points() const { return static_cast<int>(base_.size()); }
@@ -90,8 +103,8 @@ class Problem {
   // then 2 per checkerboard corner (camera x y).
   void residuals(const std::vector<double>& x, const std::vector<cv::Vec3d>& o, std::vector<double>& r) const {
     CameraIntrinsics cam = rig_.camera, prj = rig_.projector;
-    get_intrinsics(&x[0], L_.distortion, cam);
-    get_intrinsics(&x[static_cast<size_t>(L_.intrinsics())], L_.distortion, prj);
+    get_intrinsics(&x[0], L_.distortion, options_.camera.tie_fy_to_fx, cam);
+    get_intrinsics(&x[static_cast<size_t>(L_.intrinsics())], L_.distortion, options_.projector.tie_fy_to_fx, prj);
     const RigidTransform prj_from_cam = pose_at(&x[static_cast<size_t>(2 * L_.intrinsics())]);
     std::vector<RigidTransform> poses;
     for (int v = 0; v < L_.views; ++v) poses.push_back(pose_at(&x[static_cast<size_t>(L_.view_offset(v))]));
@@ -102,8 +115,8 @@ class Problem {
       const cv::Point2d p = project_point(prj, prj_from_cam.apply(pc));
       r[4 * i + 0] = c.x - cam_obs_[i].x;
       r[4 * i + 1] = c.y - cam_obs_[i].y;
-      r[4 * i + 2] = p.x - prj_obs_[i].x;
-      r[4 * i + 3] = p.y - prj_obs_[i].y;
+      r[4 * i + 2] = projector_scale_ * (p.x - prj_obs_[i].x);
+      r[4 * i + 3] = projector_scale_ * (p.y - prj_obs_[i].y);
     }
     const size_t at = 4 * base_.size();
     for (size_t i = 0; i < corner_base_.size(); ++i) {
@@ -113,12 +126,27 @@ class Problem {
     }
   }
 
+  // Huber's loss of one node's residual in one device (the pair r[0], r[1]) and the weight
+  // iteratively reweighted least squares gives it; plain squares when huber_px is 0.
+  double block_cost(const double* r, double* weight = nullptr) const {
+    const double s2 = r[0] * r[0] + r[1] * r[1];
+    const double d = options_.huber_px;
+    if (d <= 0.0 || s2 <= d * d) {
+      if (weight) *weight = 1.0;
+      return s2;
+    }
+    const double s = std::sqrt(s2);
+    if (weight) *weight = d / s;
+    return 2.0 * d * s - d * d;
+  }
+
   double cost(const std::vector<double>& r, const std::vector<cv::Vec3d>& o) const {
     double c = 0.0;
-    for (double v : r) c += v * v;
+    const size_t nodes = 4 * base_.size();
+    for (size_t i = 0; i < nodes; i += 2) c += block_cost(&r[i]);
+    for (size_t i = nodes; i < r.size(); ++i) c += r[i] * r[i];
     if (options_.refine_points) {
-      const double w = 1.0 / (options_.point_sigma * options_.point_sigma);
-      for (const cv::Vec3d& d : o) c += w * d.dot(d);
+      for (const cv::Vec3d& d : o) c += prior_[0] * d[0] * d[0] + prior_[1] * d[1] * d[1] + prior_[2] * d[2] * d[2];
     }
     return c;
   }
@@ -129,7 +157,7 @@ class Problem {
     residuals(x_, offsets_, r);
     double current = cost(r, offsets_);
     double lambda = 1e-4;
-    const double prior_w = options_.refine_points ? 1.0 / (options_.point_sigma * options_.point_sigma) : 0.0;
+    const Eigen::Vector3d prior_w(prior_[0], prior_[1], prior_[2]);
     BundleResult result;
     std::vector<Eigen::Matrix<double, 4, Eigen::Dynamic>> Jg(static_cast<size_t>(n));
     std::vector<Eigen::Matrix<double, 4, 3>> Jp(static_cast<size_t>(n));
@@ -142,6 +170,7 @@ class Problem {
       for (auto& J : Jk) J.setZero(2, nc);
       // Shared parameters: one full evaluation per parameter.
       for (int k = 0; k < L_.shared(); ++k) {
+        if (!free_[static_cast<size_t>(k)]) continue;  // its column stays zero
         std::vector<double> x = x_;
         const double h = step_for(L_, k);
         x[static_cast<size_t>(k)] += h;
@@ -186,8 +215,13 @@ class Problem {
       for (int i = 0; i < n; ++i) {
         const int v = view_of_[static_cast<size_t>(i)];
         for (int c = 0; c < nc; ++c) index[static_cast<size_t>(c)] = L_.compact_to_global(v, c);
-        const auto& J = Jg[static_cast<size_t>(i)];
-        const Eigen::Map<const Eigen::Vector4d> ri(&r[4 * static_cast<size_t>(i)]);
+        // IRLS: each device's pair of rows scaled by the square root of its Huber weight.
+        double wc = 1.0, wp = 1.0;
+        block_cost(&r[4 * static_cast<size_t>(i)], &wc);
+        block_cost(&r[4 * static_cast<size_t>(i) + 2], &wp);
+        const Eigen::Vector4d sw(std::sqrt(wc), std::sqrt(wc), std::sqrt(wp), std::sqrt(wp));
+        const Eigen::MatrixXd J = sw.asDiagonal() * Jg[static_cast<size_t>(i)];
+        const Eigen::Vector4d ri = sw.cwiseProduct(Eigen::Map<const Eigen::Vector4d>(&r[4 * static_cast<size_t>(i)]));
         const Eigen::MatrixXd JtJ = J.transpose() * J;
         const Eigen::VectorXd Jtr = J.transpose() * ri;
         for (int a = 0; a < nc; ++a) {
@@ -195,10 +229,12 @@ class Problem {
           for (int b = 0; b < nc; ++b) A(index[static_cast<size_t>(a)], index[static_cast<size_t>(b)]) += JtJ(a, b);
         }
         if (options_.refine_points) {
+          const Eigen::Matrix<double, 4, 3> Jpi = sw.asDiagonal() * Jp[static_cast<size_t>(i)];
           const Eigen::Vector3d o(offsets_[static_cast<size_t>(i)][0], offsets_[static_cast<size_t>(i)][1], offsets_[static_cast<size_t>(i)][2]);
-          B[static_cast<size_t>(i)] = J.transpose() * Jp[static_cast<size_t>(i)];
-          C[static_cast<size_t>(i)] = Jp[static_cast<size_t>(i)].transpose() * Jp[static_cast<size_t>(i)] + prior_w * Eigen::Matrix3d::Identity();
-          ep[static_cast<size_t>(i)] = Jp[static_cast<size_t>(i)].transpose() * ri + prior_w * o;
+          B[static_cast<size_t>(i)] = J.transpose() * Jpi;
+          C[static_cast<size_t>(i)] = Jpi.transpose() * Jpi;
+          C[static_cast<size_t>(i)].diagonal() += prior_w;
+          ep[static_cast<size_t>(i)] = Jpi.transpose() * ri + prior_w.cwiseProduct(o);
         }
       }
       for (int i = 0; i < m; ++i) {
@@ -212,6 +248,10 @@ class Problem {
           eg(index[static_cast<size_t>(a)]) += Jtr(a);
           for (int b = 0; b < nc; ++b) A(index[static_cast<size_t>(a)], index[static_cast<size_t>(b)]) += JtJ(a, b);
         }
+      }
+      // Held parameters: a unit diagonal and no gradient keep their step at zero.
+      for (int k = 0; k < L_.shared(); ++k) {
+        if (!free_[static_cast<size_t>(k)]) A(k, k) = 1.0, eg(k) = 0.0;
       }
       bool improved = false;
       for (int attempt = 0; attempt < 10 && !improved; ++attempt) {
@@ -267,8 +307,8 @@ class Problem {
       if (!improved) break;
     }
     // Write back.
-    get_intrinsics(&x_[0], L_.distortion, rig.camera);
-    get_intrinsics(&x_[static_cast<size_t>(L_.intrinsics())], L_.distortion, rig.projector);
+    get_intrinsics(&x_[0], L_.distortion, options_.camera.tie_fy_to_fx, rig.camera);
+    get_intrinsics(&x_[static_cast<size_t>(L_.intrinsics())], L_.distortion, options_.projector.tie_fy_to_fx, rig.projector);
     rig.prj_from_cam = pose_at(&x_[static_cast<size_t>(2 * L_.intrinsics())]);
     size_t i = 0;
     double sc = 0.0, sp = 0.0, ss = 0.0;
@@ -280,7 +320,7 @@ class Problem {
         p = cv::Point3f(static_cast<float>(q[0]), static_cast<float>(q[1]), static_cast<float>(q[2]));
         ss += offsets_[i].dot(offsets_[i]);
         sc += r[4 * i] * r[4 * i] + r[4 * i + 1] * r[4 * i + 1];
-        sp += r[4 * i + 2] * r[4 * i + 2] + r[4 * i + 3] * r[4 * i + 3];
+        sp += (r[4 * i + 2] * r[4 * i + 2] + r[4 * i + 3] * r[4 * i + 3]) / (projector_scale_ * projector_scale_);
         ++i;
       }
     }
@@ -310,6 +350,9 @@ class Problem {
   std::vector<cv::Point2d> corner_obs_;
   std::vector<double> x_;
   std::vector<cv::Vec3d> offsets_;
+  cv::Vec3d prior_{0.0, 0.0, 0.0};  // weight of each board-frame axis of a point's move
+  double projector_scale_ = 1.0;    // sqrt(projector_weight), applied to the residuals
+  std::vector<bool> free_;          // per shared parameter
 };
 
 }  // namespace

@@ -26,10 +26,21 @@ struct BundleView {
   std::vector<cv::Point2f> corners;
 };
 
+// Which intrinsics of one device the adjustment holds where they start.
+struct BundleLens {
+  bool tangential = true;   // false: p1, p2 held (at 0 when they start there)
+  bool tie_fy_to_fx = false;  // fy = fx throughout
+  bool fix_principal_point = false;
+};
+
 struct BundleOptions {
   bool refine_points = true;
   double point_sigma = 1.0;  // prior on each point's move, rig units
+  bool points_slide = false;  // the prior holds only the move along the board normal (board z)
   int distortion_coefficients = 4;
+  BundleLens camera, projector;
+  double projector_weight = 1.0;  // of the projector residuals' squares
+  double huber_px = 0.0;          // per node and device; 0: least squares
   int max_iterations = 60;
 };
 

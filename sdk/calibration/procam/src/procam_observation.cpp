@@ -40,19 +40,18 @@ void orient_corners(const cv::Mat& grey, cv::Size inner, std::vector<cv::Point2f
 }
 
 // Finds the inner corners; empty when the board is not there (or has another size).
-std::vector<cv::Point2f> find_board(const cv::Mat& grey, cv::Size inner) {
+std::vector<cv::Point2f> find_board(const cv::Mat& grey, cv::Size inner, bool sector, int window) {
   std::vector<cv::Point2f> corners;
   // The sector-based detector is the more accurate and robust one; the classic detector plus
   // cornerSubPix is the fallback for boards it misses (strong blur, low contrast).
-  if (cv::findChessboardCornersSB(grey, inner, corners,
-                                  cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY)) {
+  if (sector && cv::findChessboardCornersSB(grey, inner, corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY)) {
     return corners;
   }
   corners.clear();
   if (!cv::findChessboardCorners(grey, inner, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
     return {};
   }
-  cv::cornerSubPix(grey, corners, cv::Size(5, 5), cv::Size(-1, -1),
+  cv::cornerSubPix(grey, corners, cv::Size(window, window), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.01));
   return corners;
 }
@@ -82,14 +81,21 @@ void measure_white_levels(const cv::Mat& grey, int radius, std::vector<ProcamNod
 
 }  // namespace
 
-std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const BoardSpec& board) {
-  board.check();
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const ProcamCalibrationOptions& options) {
+  options.board.check();
   if (white.empty()) return {};
   const cv::Mat grey = to_grey(white);
-  const cv::Size inner = board.inner_corners();
-  std::vector<cv::Point2f> corners = find_board(grey, inner);
+  const cv::Size inner = options.board.inner_corners();
+  std::vector<cv::Point2f> corners =
+      find_board(grey, inner, options.sector_corner_detector, options.corner_subpix_window);
   if (!corners.empty()) orient_corners(grey, inner, corners);
   return corners;
+}
+
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const BoardSpec& board) {
+  ProcamCalibrationOptions options;
+  options.board = board;
+  return find_board_corners(white, options);
 }
 
 std::string observe_procam_view(const ProcamViewImages& images, const GridDecoder& decoder,
@@ -101,7 +107,7 @@ std::string observe_procam_view(const ProcamViewImages& images, const GridDecode
   if (images.white.size() != images.grid.size()) {
     return "white-light and colour-grid images differ in size";
   }
-  observations.corners = find_board_corners(images.white, options.board);
+  observations.corners = find_board_corners(images.white, options);
   if (observations.corners.empty()) {
     return "checkerboard of " + std::to_string(options.board.squares.width) + "x" +
            std::to_string(options.board.squares.height) + " squares not found in the white-light image";

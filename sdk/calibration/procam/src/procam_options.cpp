@@ -56,6 +56,13 @@ void ProcamCalibrationOptions::check() const {
   // Fewer than 8 points cannot fix a homography robustly, let alone a pose.
   if (min_nodes_per_view < 8) throw InvalidArgument("min_nodes_per_view: must be at least 8");
   if (min_views < 3) throw InvalidArgument("min_views: must be at least 3 (a pinhole needs 3 planes)");
+  if (!std::isfinite(projector_weight) || projector_weight <= 0.0) throw InvalidArgument("projector_weight: must be positive");
+  if (!std::isfinite(huber_px) || huber_px < 0.0) throw InvalidArgument("huber_px: must be 0 (off) or positive");
+  if (corner_subpix_window < 2 || corner_subpix_window > 30) throw InvalidArgument("corner_subpix_window: must be 2..30");
+  if (board_points_slide && !refine_with_corners) {
+    // Points sliding on the board and no checkerboard in the adjustment: nothing fixes the scale.
+    throw InvalidArgument("board_points_slide: needs refine_with_corners (the corners fix the metric scale)");
+  }
   if (distortion_coefficients != 4 && distortion_coefficients != 5) {
     throw InvalidArgument("distortion_coefficients: must be 4 (k1 k2 p1 p2) or 5 (+ k3)");
   }

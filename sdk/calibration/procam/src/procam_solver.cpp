@@ -35,6 +35,30 @@ int distortion_flags(const ProcamCalibrationOptions& options) {
   return options.distortion_coefficients == 4 ? cv::CALIB_FIX_K3 : 0;
 }
 
+int lens_flags(const ProcamCalibrationOptions::LensModel& lens) {
+  return (lens.tangential ? 0 : cv::CALIB_ZERO_TANGENT_DIST) | (lens.fix_aspect_ratio ? cv::CALIB_FIX_ASPECT_RATIO : 0) |
+         (lens.fix_principal_point ? cv::CALIB_FIX_PRINCIPAL_POINT : 0);
+}
+
+// cv::stereoCalibrate takes one set of flags for both devices: only what both hold.
+int shared_lens_flags(const ProcamCalibrationOptions& options) {
+  return lens_flags(options.camera_lens) & lens_flags(options.projector_lens);
+}
+
+// What calibrateCamera assumes with a fixed aspect ratio or principal point and no guess:
+// fx = fy, c at the image centre.
+cv::Mat initial_matrix(cv::Size size) {
+  return (cv::Mat_<double>(3, 3) << 1, 0, 0.5 * (size.width - 1), 0, 1, 0.5 * (size.height - 1), 0, 0, 1);
+}
+
+// Puts back what a device's model holds after a solve that could not hold it (stereoCalibrate
+// with the other device's flags): fy = fx, c at the centre, no tangential distortion.
+void impose_lens(const ProcamCalibrationOptions::LensModel& lens, CameraIntrinsics& d) {
+  if (lens.fix_aspect_ratio) d.fx = d.fy = 0.5 * (d.fx + d.fy);
+  if (lens.fix_principal_point) d.cx = 0.5 * (d.image_size.width - 1), d.cy = 0.5 * (d.image_size.height - 1);
+  if (!lens.tangential && d.distortion.size() >= 4) d.distortion[2] = d.distortion[3] = 0.0;
+}
+
 // A view on its way through the stages.
 struct WorkingView {
   const ProcamViewObservations* obs = nullptr;
@@ -65,10 +89,10 @@ CameraIntrinsics calibrate_camera(std::vector<WorkingView>& views, cv::Size came
     std::vector<std::vector<cv::Point3f>> object(views.size(), model);
     std::vector<std::vector<cv::Point2f>> image;
     for (const WorkingView& v : views) image.push_back(v.obs->corners);
-    cv::Mat K, D, std_in, std_ex, per_view;
+    cv::Mat K = initial_matrix(camera_size), D, std_in, std_ex, per_view;
     std::vector<cv::Mat> rvecs, tvecs;
     cv::calibrateCamera(object, image, camera_size, K, D, rvecs, tvecs, std_in, std_ex, per_view,
-                        distortion_flags(options));
+                        distortion_flags(options) | lens_flags(options.camera_lens));
     std::vector<double> view_rms;
     for (size_t k = 0; k < views.size(); ++k) {
       views[k].errors.board_rms_px = per_view.at<double>(static_cast<int>(k));
@@ -133,9 +157,10 @@ CameraIntrinsics calibrate_projector(const std::vector<WorkingView>& views, cons
   std::vector<std::vector<cv::Point3f>> object;
   std::vector<std::vector<cv::Point2f>> image;
   for (const WorkingView& v : views) object.push_back(v.board), image.push_back(v.prj);
-  cv::Mat K, D;
+  cv::Mat K = initial_matrix(options.projector_size), D;
   std::vector<cv::Mat> rvecs, tvecs;
-  cv::calibrateCamera(object, image, options.projector_size, K, D, rvecs, tvecs, distortion_flags(options));
+  cv::calibrateCamera(object, image, options.projector_size, K, D, rvecs, tvecs,
+                      distortion_flags(options) | lens_flags(options.projector_lens));
   return to_intrinsics(options.projector_size, K, D);
 }
 
@@ -150,11 +175,13 @@ double stereo_refine(std::vector<WorkingView>& views, RigCalibration& rig, const
   cv::Mat R, T, E, F;
   const double rms_px = cv::stereoCalibrate(
       object, cam, prj, Kc, Dc, Kp, Dp, rig.camera.image_size, R, T, E, F, per_view,
-      cv::CALIB_USE_INTRINSIC_GUESS | distortion_flags(options),
+      cv::CALIB_USE_INTRINSIC_GUESS | distortion_flags(options) | shared_lens_flags(options),
       // The bundle adjustment polishes the result; this solve only needs to get close.
       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-7));
   rig.camera = to_intrinsics(rig.camera.image_size, Kc, Dc);
   rig.projector = to_intrinsics(rig.projector.image_size, Kp, Dp);
+  impose_lens(options.camera_lens, rig.camera);
+  impose_lens(options.projector_lens, rig.projector);
   rig.prj_from_cam.R = cv::Matx33d(R);
   rig.prj_from_cam.t = cv::Vec3d(T);
   return rms_px;
@@ -258,6 +285,14 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
   bundle_options.refine_points = options.refine_board_points;
   bundle_options.point_sigma = options.board_point_sigma;
   bundle_options.distortion_coefficients = options.distortion_coefficients;
+  bundle_options.points_slide = options.board_points_slide;
+  bundle_options.projector_weight = options.projector_weight;
+  bundle_options.huber_px = options.huber_px;
+  const auto to_bundle = [](const ProcamCalibrationOptions::LensModel& lens) {
+    return procam::BundleLens{lens.tangential, lens.fix_aspect_ratio, lens.fix_principal_point};
+  };
+  bundle_options.camera = to_bundle(options.camera_lens);
+  bundle_options.projector = to_bundle(options.projector_lens);
   const procam::BundleResult adjusted = procam::bundle_adjust(rig, bundle, bundle_options);
   // calibrateCamera reports k3 even when it is fixed at 0: keep only the model's coefficients.
   rig.camera.distortion.resize(static_cast<size_t>(options.distortion_coefficients));

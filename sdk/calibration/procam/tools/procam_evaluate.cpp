@@ -4,7 +4,8 @@
 //   gridlight_procam_evaluate [DATA_DIR] [VIEWS] [name=value ...]
 //
 // name=value overrides options (sigma, points, white, window, mad, rounds, k, square, corners,
-// homography); loo=1 also calibrates once per left-out view, to show how well these views fix
+// homography, tangcam, tangprj, aspectcam, aspectprj, ppcam, ppprj, sb, subpix, pw, huber, slide);
+// holdout=1 calibrates on all views but one and tests on that one, in turn; loo=1 also calibrates once per left-out view, to show how well these views fix
 // each parameter; refnodes=1 replaces our decoded nodes by the reference's own correspondences
 // (camImgPts, prjImgPts, with our checkerboard corners), which tells the solver's part of a
 // difference from the node detection's; refsubset=1 keeps only those of our decoded nodes that
@@ -20,6 +21,86 @@
 
 using namespace gridlight;
 
+namespace {
+
+// Calibrates on all views but one and tests the rig on that one, for each view in turn: the
+// test depends on no reference and cannot be lowered by fitting more freely. The held-out
+// board pose comes from its checkerboard alone (the rig's camera, cv::solvePnP); each bright
+// node's camera pixel is lifted onto that board plane and projected into the projector, against
+// the projector pixel the node really is: the whole rig (both intrinsics and prj_from_cam) must
+// be right for this to land. The same nodes triangulated with the rig must also lie on a plane.
+// The test nodes are the same for every variant (white-light level >= 0.6, nothing else);
+// mislabelled ones land stripes (>= 20 px) off, so errors above 5 px are counted, not averaged.
+void held_out_check(const std::string& dir, const std::vector<int>& ids, const ProcamCalibrationOptions& options) {
+  const GridDecoder decoder(make_pattern(options.projector_size, options.canvas_size), options.decoder);
+  std::vector<ProcamViewObservations> all;
+  for (const ProcamViewImages& images : load_procam_views(dir, ids)) {
+    ProcamViewObservations o;
+    if (observe_procam_view(images, decoder, options, o).empty()) all.push_back(o);
+  }
+  const std::vector<cv::Point3f> model = options.board.corner_points();
+  std::vector<double> prediction, plane_rms, corner_rms, ray_gap;
+  int far = 0, total = 0;
+  std::printf("held out | corners px | projector prediction px (RMS of <= 5 px, median, > 5 px) | plane mm\n");
+  for (size_t k = 0; k < all.size(); ++k) {
+    std::vector<ProcamViewObservations> subset = all;
+    subset.erase(subset.begin() + static_cast<std::ptrdiff_t>(k));
+    const RigCalibration rig = calibrate_procam(subset, {640, 480}, options).rig;
+    const ProcamViewObservations& test = all[k];
+    cv::Vec3d rvec, tvec;
+    cv::solvePnP(model, test.corners, cv::Mat(rig.camera.K()), rig.camera.distortion_mat(), rvec, tvec);
+    std::vector<cv::Point2f> back;
+    cv::projectPoints(model, rvec, tvec, cv::Mat(rig.camera.K()), rig.camera.distortion_mat(), back);
+    double sc = 0.0;
+    for (size_t i = 0; i < back.size(); ++i) sc += std::pow(cv::norm(back[i] - test.corners[i]), 2);
+    corner_rms.push_back(std::sqrt(sc / static_cast<double>(back.size())));
+    const RigidTransform cam_from_board = RigidTransform::from_rodrigues(rvec, tvec);
+    const cv::Vec3d normal(cam_from_board.R(0, 2), cam_from_board.R(1, 2), cam_from_board.R(2, 2));
+    std::vector<double> errors, inliers;
+    std::vector<cv::Point3d> points;
+    for (const ProcamNode& n : test.nodes) {
+      if (n.white_fraction < 0.6) continue;
+      const cv::Vec3d ray = unproject(rig.camera, n.cam_px);
+      const double s = normal.dot(cam_from_board.t) / normal.dot(ray);
+      const cv::Vec3d on_board = ray * s;
+      const cv::Vec3d in_projector = rig.prj_from_cam.apply(on_board);
+      const cv::Point2d predicted = project(rig.projector, cv::Point3d(in_projector[0], in_projector[1], in_projector[2]));
+      errors.push_back(cv::norm(predicted - n.prj_px));
+      if (errors.back() <= 5.0) inliers.push_back(errors.back() * errors.back());
+      points.push_back(triangulate(rig, n.cam_px, n.prj_px));
+      // How far the two rays miss each other, as pixels in both devices: the epipolar
+      // consistency, which no board shape or pose enters.
+      const cv::Point3d& X = points.back();
+      const cv::Vec3d Xp = rig.prj_from_cam.apply(cv::Vec3d(X.x, X.y, X.z));
+      const double ec = cv::norm(project(rig.camera, X) - n.cam_px);
+      const double ep = cv::norm(project(rig.projector, cv::Point3d(Xp[0], Xp[1], Xp[2])) - n.prj_px);
+      if (errors.back() <= 5.0) ray_gap.push_back(0.5 * (ec * ec + ep * ep));
+    }
+    const int off = static_cast<int>(errors.size() - inliers.size());
+    far += off, total += static_cast<int>(errors.size());
+    std::vector<double> sorted = errors;
+    std::sort(sorted.begin(), sorted.end());
+    double sum = 0.0;
+    for (double e : inliers) sum += e;
+    prediction.insert(prediction.end(), inliers.begin(), inliers.end());
+    plane_rms.push_back(fit_plane(points).rms);
+    std::printf("view %02d | %.3f | %.3f, %.3f, %d of %zu | %.3f\n", test.id, corner_rms.back(),
+                std::sqrt(sum / std::max<size_t>(1, inliers.size())), sorted.empty() ? 0.0 : sorted[sorted.size() / 2],
+                off, errors.size(), plane_rms.back());
+  }
+  auto root_mean_square = [](const std::vector<double>& v, bool squared) {
+    double s = 0.0;
+    for (double x : v) s += squared ? x : x * x;
+    return v.empty() ? 0.0 : std::sqrt(s / static_cast<double>(v.size()));
+  };
+  std::printf("held-out summary: corners %.3f px, projector prediction %.3f px (%d of %d nodes > 5 px), "
+              "triangulation %.3f px, plane %.3f mm\n",
+              root_mean_square(corner_rms, false), root_mean_square(prediction, true), far, total,
+              root_mean_square(ray_gap, true), root_mean_square(plane_rms, false));
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   const std::string data = argc > 1 ? argv[1] : GRIDLIGHT_DATA_DIR;
   const std::string dir = data + "/procam/rig-a";
@@ -29,7 +110,7 @@ int main(int argc, char** argv) {
   options.board = info.board;
   options.projector_size = info.projector_size;
   options.canvas_size = cropped_canvas_size(info.projector_size);
-  bool leave_one_out = false, reference_nodes = false, reference_subset = false;
+  bool leave_one_out = false, reference_nodes = false, reference_subset = false, hold_out = false;
   // Option overrides for studying the method: name=value after the data folder and view list.
   for (int a = 3; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -50,6 +131,18 @@ int main(int argc, char** argv) {
     else if (key == "homography") options.homography_threshold_px = value;
     else if (key == "refnodes") reference_nodes = value != 0.0;
     else if (key == "refsubset") reference_subset = value != 0.0;
+    else if (key == "holdout") hold_out = value != 0.0;
+    else if (key == "tangcam") options.camera_lens.tangential = value != 0.0;
+    else if (key == "tangprj") options.projector_lens.tangential = value != 0.0;
+    else if (key == "aspectcam") options.camera_lens.fix_aspect_ratio = value != 0.0;
+    else if (key == "aspectprj") options.projector_lens.fix_aspect_ratio = value != 0.0;
+    else if (key == "ppcam") options.camera_lens.fix_principal_point = value != 0.0;
+    else if (key == "ppprj") options.projector_lens.fix_principal_point = value != 0.0;
+    else if (key == "sb") options.sector_corner_detector = value != 0.0;
+    else if (key == "subpix") options.corner_subpix_window = static_cast<int>(value);
+    else if (key == "pw") options.projector_weight = value;
+    else if (key == "huber") options.huber_px = value;
+    else if (key == "slide") options.board_points_slide = value != 0.0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
   auto progress = [](const ProcamViewObservations& o, const std::string& reason) {
@@ -60,7 +153,7 @@ int main(int argc, char** argv) {
   const std::vector<std::vector<ProcamNode>> ref_nodes = rig_a_check::reference_nodes(dir);
   std::vector<std::vector<cv::Point2f>> ref_corners;  // our corners in the reference's views
   for (int k = 0; k < static_cast<int>(ref_nodes.size()); ++k) {
-    ref_corners.push_back(find_board_corners(load_procam_views(dir, {k + 1})[0].white, info.board));
+    ref_corners.push_back(find_board_corners(load_procam_views(dir, {k + 1})[0].white, options));
   }
   ProcamCalibration cal;
   if (reference_nodes) {
@@ -178,6 +271,7 @@ int main(int argc, char** argv) {
   bar("view 09 plane RMS vs reference", pct(planes[0].rms, planes[1].rms), 10.0, "%", false);
   bar("view 10 cylinder RMS vs reference", pct(cylinders[0].rms, cylinders[1].rms), 10.0, "%", false);
   bar("view 10 cylinder RMS vs reference, same scale", pct(cylinders[0].rms / scale, cylinders[1].rms), 10.0, "%", false);
+  if (hold_out) held_out_check(dir, ids, options);
   if (leave_one_out) {
     // The observations are made once; each run leaves one view out.
     const GridDecoder decoder(make_pattern(options.projector_size, options.canvas_size), options.decoder);

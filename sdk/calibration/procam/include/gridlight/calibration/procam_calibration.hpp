@@ -92,6 +92,27 @@ struct ProcamCalibrationOptions {
   int min_views = 3;
   // Distortion model of both devices: 4 (k1, k2, p1, p2; ProCamCalib's) or 5 (+ k3).
   int distortion_coefficients = 4;
+  // What each device's model holds fixed (studied in docs/calibration.md, "Model choices").
+  struct LensModel {
+    bool tangential = true;            // p1, p2 free (false: held at 0)
+    bool fix_aspect_ratio = false;     // fy = fx (square pixels)
+    bool fix_principal_point = false;  // (cx, cy) held at the image centre
+  };
+  LensModel camera_lens, projector_lens;
+  // Stage 1: the checkerboard detector. true: cv::findChessboardCornersSB (classic detector +
+  // cornerSubPix as the fallback); false: the classic detector + cornerSubPix with a window of
+  // corner_subpix_window px (half size) always.
+  bool sector_corner_detector = true;
+  int corner_subpix_window = 5;
+  // Stage 7: the weight of the projector residuals against the camera's (1: equal pixels).
+  double projector_weight = 1.0;
+  // Stage 7: Huber loss on each node's residual per device (px; 0: least squares).
+  double huber_px = 0.0;
+  // Stage 7: false holds each board point near its lifted position in all three axes (the
+  // board_point_sigma prior); true holds only its distance from the board plane, leaving its
+  // place on the board free (where a projector ray meets the board is not known in advance).
+  // Needs refine_with_corners for the metric scale.
+  bool board_points_slide = false;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -165,6 +186,8 @@ using ProcamProgress =
 // Stage 1 alone: the board's inner corners in a white-light image (BGR or grey), in
 // BoardSpec::corner_points() order and oriented from the dark end; empty when not found.
 std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const BoardSpec& board);
+// The same with the detector options.sector_corner_detector / corner_subpix_window choose.
+std::vector<cv::Point2f> find_board_corners(const cv::Mat& white, const ProcamCalibrationOptions& options);
 
 // Stages 1 and 3 for one view: finds the board and decodes the grid. Returns the reason the view
 // cannot be used (empty when it can).

@@ -8,7 +8,8 @@
 
 namespace gridlight {
 
-// CV_8UC3 BGR image, about 120 px per view wide (at least 640) and 480 px high.
+// CV_8UC3 BGR image, about 120 px per view wide (at least 640), 420 px high plus 18 px per
+// skipped view.
 cv::Mat plot_view_errors(const ProcamCalibration& calibration);
 
 }  // namespace gridlight
