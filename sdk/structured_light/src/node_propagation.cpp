@@ -110,12 +110,14 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
       // The crossing's own stripes must not both read as other colours: a neighbour across an
       // occlusion edge proposes a label shifted along the epipolar line, which the line cannot
       // see, but the De Bruijn colours of both families usually can. One misread stripe is
-      // allowed (that is often why it lost its index in the first place), two only for a
+      // allowed (that is often why it lost its index in the first place), except at a
+      // three-armed crossing with a single neighbour (a stripe end: where occlusion edges are;
+      // on rig-a view 10 such a label was wrong by a shift along the line); two only for a
       // crossing between two agreeing neighbours on opposite sides, which the grid pins down.
       const bool between = (from[0] && from[1]) || (from[2] && from[3]);
       const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
       const int mismatches = (vl >= 0 && vl != expected_cols[col]) + (hl >= 0 && hl != expected_rows[row]);
-      if (mismatches > 1 && !between) continue;
+      if (!between && (mismatches > 1 || (mismatches == 1 && count < 2 && !crossings[k].four_arms))) continue;
       proposals.push_back({k, col, row, count, d});
     }
     if (proposals.empty()) break;

@@ -16,7 +16,7 @@ struct NodePropagationParams {
   double three_arm_max_epipolar_px = 0.75;  // ... this close for a three-armed crossing
   // ... and the labels one stripe off in either family this far at least: the neighbours only
   // fix the label up to the stripe the propagation may have skipped or doubled.
-  double min_alternative_px = 4.0;
+  double min_alternative_px = 4.0;  // twice max_epipolar_px
   double max_spacing_ratio = 1.5;  // a step to a neighbour must be as long as the curve's others
   int rounds = 6;                  // labelled crossings teach their neighbours in turn
 };
