@@ -62,15 +62,23 @@ void scan_loop(benchmark::State& state, const Setup& s, const ScanOptions& optio
 
 void BM_ScanSynthetic640x480(benchmark::State& state) { scan_loop(state, synthetic_setup()); }
 BENCHMARK(BM_ScanSynthetic640x480)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
-// Peer measured in the same run: without the coarse ridge scale and the epipolar set decoding
-// (the decoder before they were added), so their cost reads as a ratio on a loaded machine.
+// Peers measured in the same run, so the cost of the rig-only stages reads as a ratio on a
+// loaded machine: without the coarse ridge scale, the epipolar set decoding and the node
+// propagation (the decoder before they were added), and without the node propagation only.
 void BM_ScanSynthetic640x480_FineScaleOnly(benchmark::State& state) {
   ScanOptions o;
   o.decoder.wide_ridge_sigma_px = 0.0;
   o.decoder.epipolar_decoding = false;
+  o.decoder.node_propagation = false;
   scan_loop(state, synthetic_setup(), o);
 }
 BENCHMARK(BM_ScanSynthetic640x480_FineScaleOnly)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+void BM_ScanSynthetic640x480_NoPropagation(benchmark::State& state) {
+  ScanOptions o;
+  o.decoder.node_propagation = false;
+  scan_loop(state, synthetic_setup(), o);
+}
+BENCHMARK(BM_ScanSynthetic640x480_NoPropagation)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_ScanRigAView07(benchmark::State& state) {
   static const Setup setup = [] {
