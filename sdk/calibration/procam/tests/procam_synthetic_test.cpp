@@ -223,6 +223,58 @@ TEST(ProcamOptions, CheckNamesTheField) {
   expect_field(o, "board_point_sigma");
   o = options, o.canvas_size = {640, 480};
   expect_field(o, "canvas_size");
+  o = options, o.projector_weight = 0;
+  expect_field(o, "projector_weight");
+  o = options, o.huber_px = -1;
+  expect_field(o, "huber_px");
+  o = options, o.corner_subpix_window = 1;
+  expect_field(o, "corner_subpix_window");
+  o = options, o.board_points_slide = true, o.refine_with_corners = false;
+  expect_field(o, "board_points_slide");
+}
+
+// The lens model's constraints hold exactly in the result, and a rig that obeys them (square
+// pixels, a projector without tangential distortion) is recovered as well as with free models.
+TEST(ProcamSynthetic, HeldLensParametersStayHeldAndTheRigIsRecovered) {
+  RigCalibration rig = known_rig();
+  rig.camera.fy = rig.camera.fx;
+  rig.projector.fy = rig.projector.fx;
+  ProcamCalibrationOptions options = synthetic_options();
+  options.camera_lens.fix_aspect_ratio = options.projector_lens.fix_aspect_ratio = true;
+  options.projector_lens.tangential = false;
+  const Synthetic s = observe(rig, options.board, 0.0, 0.0);
+  const ProcamCalibration cal = calibrate_procam(s.views, rig.camera.image_size, options);
+  EXPECT_EQ(cal.rig.camera.fx, cal.rig.camera.fy);
+  EXPECT_EQ(cal.rig.projector.fx, cal.rig.projector.fy);
+  EXPECT_EQ(cal.rig.projector.distortion[2], 0.0);
+  EXPECT_EQ(cal.rig.projector.distortion[3], 0.0);
+  EXPECT_LT(cal.stereo_rms_px, 0.01);
+  expect_close(cal.rig, rig, 1e-4, 0.2, 1e-4, 0.01);
+
+  // A held principal point sits at the image centre whatever the data say.
+  options = synthetic_options();
+  options.camera_lens.fix_principal_point = true;
+  const ProcamCalibration centred = calibrate_procam(s.views, rig.camera.image_size, options);
+  EXPECT_EQ(centred.rig.camera.cx, 319.5);
+  EXPECT_EQ(centred.rig.camera.cy, 239.5);
+}
+
+// Board points free to slide on the board (the prior holds only their distance from it), a
+// projector weight and a Huber loss change how residuals count, not where the optimum of exact
+// data is.
+TEST(ProcamSynthetic, ResidualModelsRecoverTheRigFromNoiselessObservations) {
+  const RigCalibration rig = known_rig();
+  const Synthetic s = observe(rig, synthetic_options().board, 0.0, 0.0);
+  for (int variant = 0; variant < 3; ++variant) {
+    ProcamCalibrationOptions options = synthetic_options();
+    if (variant == 0) options.board_points_slide = true;
+    if (variant == 1) options.projector_weight = 0.5;
+    if (variant == 2) options.huber_px = 0.5;
+    const ProcamCalibration cal = calibrate_procam(s.views, rig.camera.image_size, options);
+    SCOPED_TRACE(variant);
+    EXPECT_LT(cal.stereo_rms_px, 0.01);
+    expect_close(cal.rig, rig, 1e-4, 0.2, 1e-4, 0.01);
+  }
 }
 
 TEST(ProcamOptions, BoardCornersAreInnerCornersRowByRow) {
