@@ -12,7 +12,7 @@ packages=(
   libassimp-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   abigail-tools clang libclang-rt-14-dev
-  libsdl2-dev xvfb xdotool
+  libsdl2-dev xvfb xdotool x11-apps
   python3
 )
 

@@ -11,7 +11,7 @@ On a private Xvfb server, on the virtual rig:
     live) and tracks to the same poses, digit for digit, as `--headless`; a run with neither
     flag picks the window by itself because DISPLAY is set;
   - with xdotool installed, Esc in the live window ends a run cleanly: exit 0, the recording and
-    the video finished;
+    the video finished; with xwd too, the window's pixels are exactly an overlay frame's;
   - `--list-displays` lists the server's display; a display index it does not have is refused with
     the list, before anything is written;
   - with two X screens (two SDL displays at the same origin) the pattern on the second is refused:
@@ -20,9 +20,11 @@ Without any display, `--window` and `--list-displays` fail with the drivers trie
 """
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import time
+import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from ar_sample_test import avi_video_frames  # noqa: E402
@@ -170,14 +172,84 @@ def separate_x_screens(exe, work, xvfb):
     print("two X screens: the pattern on the second is refused with a reason")
 
 
+def png_pixels(path):
+    """(width, height, RGB bytes) of an 8-bit RGB, non-interlaced PNG, as gridlight writes them."""
+    data = open(path, "rb").read()
+    pos, idat = 8, b""
+    while pos < len(data):
+        size, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + size]
+        pos += 12 + size
+        if kind == b"IHDR":
+            width, height, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", body)
+            if (depth, colour, interlace) != (8, 2, 0):
+                sys.exit(f"FAIL: {path} is not 8-bit RGB")
+        elif kind == b"IDAT":
+            idat += body
+    raw, stride = zlib.decompress(idat), width * 3
+    out, prev = bytearray(), bytearray(stride)
+    for y in range(height):
+        kind, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - 3] if i >= 3 else 0
+            b = prev[i]
+            c = prev[i - 3] if i >= 3 else 0
+            if kind == 1:
+                line[i] = (line[i] + a) & 255
+            elif kind == 2:
+                line[i] = (line[i] + b) & 255
+            elif kind == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif kind == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        out += line
+        prev = line
+    return width, height, bytes(out)
+
+
+def xwd_pixels(path):
+    """(width, height, RGB bytes) of an xwd dump of a 24-bit TrueColor or DirectColor window."""
+    data = open(path, "rb").read()
+    h = struct.unpack(">25I", data[:100])
+    header, width, height, byte_order, bits, line, red_mask, colours = h[0], h[4], h[5], h[7], h[11], h[12], h[14], h[19]
+    if bits not in (24, 32) or byte_order != 0 or red_mask != 0xFF0000:
+        sys.exit(f"FAIL: {path}: an xwd layout this test does not read ({bits} bits, byte order {byte_order})")
+    pixels, step = data[header + 12 * colours:], bits // 8
+    out = bytearray()
+    for y in range(height):
+        row = pixels[y * line:y * line + width * step]
+        for x in range(0, width * step, step):
+            out += bytes((row[x + 2], row[x + 1], row[x]))
+    return width, height, bytes(out)
+
+
+def window_shows_an_overlay(work, env, xdotool, window_id):
+    """The live window's pixels are those of an overlay frame the run wrote (--save-overlays): the
+    C API's render output, shown 1:1. Which frame: the one the title names, or the next (the title
+    is set just after each frame is shown)."""
+    xwd = shutil.which("xwd")
+    if xwd is None:
+        print("window pixels not checked: xwd (x11-apps) is not installed")
+        return None
+    name = lambda: subprocess.run([xdotool, "getwindowname", window_id], stdout=subprocess.PIPE, text=True,
+                                  env=env).stdout
+    before = name()
+    subprocess.run([xwd, "-id", window_id, "-out", f"{work}/window.xwd"], env=env, check=True)
+    after = name()
+    frame = lambda title: int(title.rsplit("(frame ", 1)[1].split(")")[0])
+    return f"{work}/window.xwd", range(frame(before) - 1, frame(after) + 1)
+
+
 def escape_ends_the_run(exe, work, env):
     xdotool = shutil.which("xdotool")
     if xdotool is None:
-        print("Esc not checked: xdotool is not installed")
+        print("Esc and the window's pixels not checked: xdotool is not installed")
         return
     log = open(f"{work}/escape.log", "w+")
-    app = subprocess.Popen([exe, "--window", "--frames", "0", "--supersampling", "1", "--out", f"{work}/escape",
-                            "--record", f"{work}/escape-recording", "--video", f"{work}/escape.avi"],
+    app = subprocess.Popen([exe, "--window", "--save-overlays", "--frames", "0", "--supersampling", "1", "--out",
+                            f"{work}/escape", "--record", f"{work}/escape-recording", "--video", f"{work}/escape.avi"],
                            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
     try:
         deadline = time.time() + 120
@@ -192,6 +264,7 @@ def escape_ends_the_run(exe, work, env):
         ids = found.stdout.split()
         if not ids:
             sys.exit("FAIL: no live window titled 'gridlight-ar: ...' while tracking")
+        shot = window_shows_an_overlay(work, env, xdotool, ids[0])
         subprocess.run([xdotool, "windowfocus", "--sync", ids[0], "key", "Escape"], env=env, check=True)
         rc = app.wait(timeout=60)
     finally:
@@ -213,6 +286,16 @@ def escape_ends_the_run(exe, work, env):
     if tracked < 1 or video_frames != tracked:
         sys.exit(f"FAIL: the run ended with Esc after {tracked} frames, its video has {video_frames}")
     print(f"Esc in the live window after {tracked} frames: exit 0, recording complete, video of {video_frames} frames")
+    if shot is not None:
+        path, frames = shot
+        seen = xwd_pixels(path)
+        for k in frames:
+            overlay = f"{work}/escape/overlay_{k:04d}.png"
+            if os.path.isfile(overlay) and png_pixels(overlay) == seen:
+                print(f"the live window showed overlay_{k:04d}.png exactly ({seen[0]}x{seen[1]})")
+                return
+        sys.exit(f"FAIL: the live window's pixels ({seen[0]}x{seen[1]}) are none of the overlays of frames "
+                 f"{list(frames)}")
 
 
 if __name__ == "__main__":

@@ -44,7 +44,7 @@ Uint32 texture_format(int32_t pixel_format) {
 // One window with SDL's software renderer and a streaming texture that follows the frame size.
 // Software, not OpenGL: libgridlight's renderer makes its own EGL context current on this thread,
 // and SDL's GL renderer would keep drawing into whichever context is current without knowing it
-// changed. A 640x480 blit costs little next to tracking.
+// changed (the window stays black). A 640x480 blit costs little next to tracking.
 struct Canvas {
   SDL_Window* window = nullptr;
   SDL_Renderer* renderer = nullptr;
@@ -126,6 +126,9 @@ Screen::Screen() : impl_(std::make_unique<Impl>()) {
   SDL_SetHint(SDL_HINT_VIDEO_MINIMIZE_ON_FOCUS_LOSS, "0");
   // A screen saver blanking the projector mid-session would break the tracking's lighting.
   SDL_SetHint(SDL_HINT_VIDEO_ALLOW_SCREENSAVER, "0");
+  // Not even behind the software renderer: SDL would put the window's surface in an OpenGL
+  // texture, with the same clash with libgridlight's EGL context (see Canvas).
+  SDL_SetHint(SDL_HINT_FRAMEBUFFER_ACCELERATION, "0");
 
   std::vector<std::string> candidates;
   std::string tried;
