@@ -359,6 +359,26 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     }
     propagated = static_cast<int>(added.size());
     timer.lap(result.timings, "propagation");
+
+    // Labels now known along whole stripes: nodes where the other family's stripe is missing.
+    detail::StripeNodeParams sn;
+    sn.max_epipolar_px = options.max_epipolar_px;
+    const std::vector<detail::StripeNode> more =
+        detail::nodes_on_labelled_stripes(vcurves, hcurves, topo.crossings, label_col, label_row, rig->camera, prj_u,
+                                          fundamental, frame.size(), sn);
+    for (const detail::StripeNode& m : more) {
+      GridNode node;
+      node.cam_px = m.cam_px;
+      node.col = m.col;
+      node.row = m.row;
+      node.prj_px = pattern.projector_pixel(m.col, m.row);
+      // One stripe and the epipolar line, no crossing of its own: the lowest confidence.
+      node.confidence = 0.1;
+      node.amended = true;
+      node.epipolar_px = m.epipolar_px;
+      unique.push_back(node);
+    }
+    timer.lap(result.timings, "stripe nodes");
   }
 
   std::sort(unique.begin(), unique.end(),

@@ -139,3 +139,185 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
 }
 
 }  // namespace gridlight::detail
+
+namespace gridlight::detail {
+
+std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>& vcurves,
+                                                  const std::vector<StripeCurve>& hcurves,
+                                                  const std::vector<Crossing>& crossings, const std::vector<int>& label_col,
+                                                  const std::vector<int>& label_row, const CameraIntrinsics& camera,
+                                                  const cv::Mat& prj_u, const cv::Matx33d& fundamental, cv::Size frame_size,
+                                                  const StripeNodeParams& params) {
+  const int cols = prj_u.cols, rows = prj_u.rows;
+  // Family 0: horizontal curves (own label = row, along = x); family 1: vertical (col, along = y).
+  struct Mark {
+    double along;
+    int other;  // the other family's index at this node (-1: an unlabelled crossing)
+  };
+  std::vector<std::vector<Mark>> marks[2] = {std::vector<std::vector<Mark>>(hcurves.size()),
+                                              std::vector<std::vector<Mark>>(vcurves.size())};
+  std::vector<int> own[2] = {std::vector<int>(hcurves.size(), -1), std::vector<int>(vcurves.size(), -1)};
+  std::vector<char> mixed[2] = {std::vector<char>(hcurves.size(), 0), std::vector<char>(vcurves.size(), 0)};
+  std::map<std::pair<int, int>, cv::Point2d> holder;
+  for (size_t k = 0; k < crossings.size(); ++k) {
+    const Crossing& cr = crossings[k];
+    const bool labelled = label_col[k] >= 0 && label_row[k] >= 0;
+    if (labelled) holder[{label_col[k], label_row[k]}] = cr.pos;
+    for (int f = 0; f < 2; ++f) {
+      const int curve = f == 0 ? cr.h : cr.v;
+      const double along = f == 0 ? cr.pos.x : cr.pos.y;
+      marks[f][curve].push_back({along, labelled ? (f == 0 ? label_col[k] : label_row[k]) : -1});
+      if (!labelled) continue;
+      const int mine = f == 0 ? label_row[k] : label_col[k];
+      if (own[f][curve] < 0) own[f][curve] = mine;
+      else if (own[f][curve] != mine) mixed[f][curve] = 1;
+    }
+  }
+
+  struct Candidate {
+    int family, curve, col, row;
+    double predicted, step;  // along-coordinate expected, |along per grid step|
+  };
+  std::vector<StripeNode> out;
+  for (int round = 0; round < params.rounds; ++round) {
+    std::vector<Candidate> cands;
+    for (int f = 0; f < 2; ++f) {
+      const std::vector<StripeCurve>& curves = f == 0 ? hcurves : vcurves;
+      for (size_t c = 0; c < curves.size(); ++c) {
+        if (own[f][c] < 0 || mixed[f][c] || curves[c].samples.size() < 2) continue;
+        std::vector<Mark> lab;
+        for (const Mark& m : marks[f][c])
+          if (m.other >= 0) lab.push_back(m);
+        if (lab.size() < 2) continue;
+        std::sort(lab.begin(), lab.end(), [](const Mark& a, const Mark& b) { return a.along < b.along; });
+        // The other family's index must run monotonically along the stripe, at a steady pace.
+        std::vector<double> pace;
+        int dir = 0;
+        bool monotonic = true;
+        for (size_t i = 0; i + 1 < lab.size(); ++i) {
+          const int d = lab[i + 1].other - lab[i].other;
+          const int sign = d > 0 ? 1 : d < 0 ? -1 : 0;
+          if (sign == 0 || (dir != 0 && sign != dir)) monotonic = false;
+          dir = sign;
+          pace.push_back((lab[i + 1].along - lab[i].along) / d);
+        }
+        if (!monotonic) continue;
+        std::sort(pace.begin(), pace.end());
+        const double s = pace[pace.size() / 2];  // along per unit of the other index
+        if (!(std::abs(s) > 2.0)) continue;
+        const int own_label = own[f][c];
+        auto add = [&](int other, double predicted, bool end) {
+          const int col = f == 0 ? other : own_label, row = f == 0 ? own_label : other;
+          // Past a stripe's labelled end it may run on over an occlusion edge onto another
+          // surface, where its label is wrong by a shift along the epipolar lines that the line
+          // cannot see (the default scene got 4 such nodes); only where the frame cut the other
+          // family's stripe, i.e. within a grid step of the border, is the end extended.
+          if (end) {
+            float across;
+            if (!curves[c].across_at(static_cast<float>(predicted), static_cast<float>(params.max_beyond_px + 2.0), across))
+              return;
+            const double extent_along = f == 0 ? frame_size.width : frame_size.height;
+            const double extent_across = f == 0 ? frame_size.height : frame_size.width;
+            const double margin = std::min({predicted, extent_along - 1.0 - predicted, static_cast<double>(across),
+                                            extent_across - 1.0 - across});
+            if (margin > std::abs(s)) return;
+          }
+          if (col < 0 || col >= cols || row < 0 || row >= rows || holder.count({col, row})) return;
+          cands.push_back({f, static_cast<int>(c), col, row, predicted, std::abs(s)});
+        };
+        for (size_t i = 0; i + 1 < lab.size(); ++i) {
+          const int d = std::abs(lab[i + 1].other - lab[i].other);
+          if (d < 2 || d > 3) continue;
+          const double local = (lab[i + 1].along - lab[i].along) / (lab[i + 1].other - lab[i].other);
+          if (std::abs(local - s) > params.max_step_error * std::abs(s)) continue;
+          for (int o = lab[i].other + dir; o != lab[i + 1].other; o += dir) add(o, lab[i].along + (o - lab[i].other) * local, false);
+        }
+        add(lab.front().other - dir, lab.front().along - dir * s, true);
+        add(lab.back().other + dir, lab.back().along + dir * s, true);
+      }
+    }
+    if (cands.empty()) break;
+
+    // Two probes on the stripe around the expected place; the epipolar line crosses between them.
+    auto cam_point = [&](int f, int curve, double along, cv::Point2d& p) {
+      const StripeCurve& sc = f == 0 ? hcurves[curve] : vcurves[curve];
+      float across;
+      if (!sc.across_at(static_cast<float>(along), static_cast<float>(params.max_beyond_px + 2.0), across)) return false;
+      p = f == 0 ? cv::Point2d(along, across) : cv::Point2d(across, along);
+      return true;
+    };
+    std::vector<cv::Point2d> probes;
+    std::vector<int> probe_of(cands.size(), -1);
+    for (size_t i = 0; i < cands.size(); ++i) {
+      cv::Point2d a, b;
+      if (!cam_point(cands[i].family, cands[i].curve, cands[i].predicted - 2.0, a) ||
+          !cam_point(cands[i].family, cands[i].curve, cands[i].predicted + 2.0, b))
+        continue;
+      probe_of[i] = static_cast<int>(probes.size());
+      probes.push_back(a);
+      probes.push_back(b);
+    }
+    if (probes.empty()) break;
+    const std::vector<cv::Point2d> probes_u = undistort_pixels(camera, probes);
+    std::vector<StripeNode> found;
+    std::vector<Candidate> found_from;
+    for (size_t i = 0; i < cands.size(); ++i) {
+      if (probe_of[i] < 0) continue;
+      const Candidate& cd = cands[i];
+      const StripeCurve& sc = cd.family == 0 ? hcurves[cd.curve] : vcurves[cd.curve];
+      const cv::Vec2d q = prj_u.at<cv::Vec2d>(cd.row, cd.col);
+      // Camera-side epipolar line of the projector node: x_prj^T F x_cam = 0.
+      const cv::Vec3d l = fundamental.t() * cv::Vec3d(q[0], q[1], 1.0);
+      const double norm = std::hypot(l[0], l[1]);
+      if (!(norm > 0)) continue;
+      const cv::Point2d u0 = probes_u[probe_of[i]], u1 = probes_u[probe_of[i] + 1];
+      const double s0 = (l[0] * u0.x + l[1] * u0.y + l[2]) / norm, s1 = (l[0] * u1.x + l[1] * u1.y + l[2]) / norm;
+      const double len = cv::norm(u1 - u0);
+      if (!(len > 0) || std::abs(s0 - s1) < params.min_sine * len) continue;
+      const double t = cd.predicted - 2.0 + 4.0 * s0 / (s0 - s1);
+      if (std::abs(t - cd.predicted) > params.max_step_error * cd.step) continue;
+      if (t < sc.samples.front().along - params.max_beyond_px || t > sc.samples.back().along + params.max_beyond_px) continue;
+      // A crossing already there (labelled or not) had its chance: its own evidence decides.
+      bool occupied = false;
+      for (const Mark& m : marks[cd.family][cd.curve]) occupied |= std::abs(m.along - t) < 0.3 * cd.step;
+      if (occupied) continue;
+      cv::Point2d p;
+      if (!cam_point(cd.family, cd.curve, t, p)) continue;
+      if (p.x < -0.5 || p.y < -0.5 || p.x > frame_size.width - 0.5 || p.y > frame_size.height - 0.5) continue;
+      found.push_back({p, cd.col, cd.row, 0.0});
+      found_from.push_back(cd);
+    }
+    if (found.empty()) break;
+    std::vector<cv::Point2d> cam;
+    for (const StripeNode& n : found) cam.push_back(n.cam_px);
+    const std::vector<cv::Point2d> cam_u = undistort_pixels(camera, cam);
+    // One node found from both its stripes is the same node; two different places are neither.
+    std::map<std::pair<int, int>, std::vector<int>> by_label;
+    for (size_t i = 0; i < found.size(); ++i) {
+      const cv::Vec3d line = fundamental * cv::Vec3d(cam_u[i].x, cam_u[i].y, 1.0);
+      const cv::Vec2d q = prj_u.at<cv::Vec2d>(found[i].row, found[i].col);
+      const double norm = std::hypot(line[0], line[1]);
+      found[i].epipolar_px = norm > 0 ? std::abs(line[0] * q[0] + line[1] * q[1] + line[2]) / norm : 1e9;
+      if (found[i].epipolar_px > 0.5 * params.max_epipolar_px) continue;
+      by_label[{found[i].col, found[i].row}].push_back(static_cast<int>(i));
+    }
+    int accepted = 0;
+    for (const auto& [key, members] : by_label) {
+      bool together = true;
+      for (int i : members) together &= cv::norm(found[i].cam_px - found[members.front()].cam_px) <= 1.5;
+      if (!together) continue;
+      const StripeNode& n = found[members.front()];
+      out.push_back(n);
+      holder[key] = n.cam_px;
+      for (int i : members) {
+        const Candidate& cd = found_from[i];
+        marks[cd.family][cd.curve].push_back({cd.family == 0 ? found[i].cam_px.x : found[i].cam_px.y, cd.family == 0 ? n.col : n.row});
+      }
+      ++accepted;
+    }
+    if (accepted == 0) break;
+  }
+  return out;
+}
+
+}  // namespace gridlight::detail

@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "gridlight/geometry/camera_model.hpp"
 #include "grid_topology.hpp"
 #include "stripe_detection.hpp"
 
@@ -44,5 +45,37 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
                                               const std::vector<int>& expected_cols, const std::vector<int>& expected_rows,
                                               const NodePropagationParams& params, std::vector<int>& label_col,
                                               std::vector<int>& label_row);
+
+struct StripeNodeParams {
+  double max_epipolar_px = 2.0;
+  // The node found on the stripe must lie this close (in grid steps) to where the spacing of the
+  // stripe's labelled crossings puts the next one.
+  double max_step_error = 0.35;
+  // The epipolar line must cross the stripe at least this steeply (sine of the angle): where they
+  // run nearly parallel the crossing point is ill-defined.
+  double min_sine = 0.3;
+  double max_beyond_px = 1.5;  // how far past the stripe's last sample the node may lie
+  int rounds = 2;
+};
+
+struct StripeNode {
+  cv::Point2d cam_px;  // raw (distorted) camera pixel
+  int col = -1, row = -1;
+  double epipolar_px = 0;
+};
+
+// Nodes where a labelled stripe shows but the other family's stripe was not detected: cut by the
+// frame border, too dark, too thin. On a stripe whose crossings carry one consistent label, the
+// node (col, row) one grid step past its last labelled crossing (or in a gap between two) is where
+// the camera-side epipolar line of projector node (col, row) crosses the stripe: the projector
+// pixel of that camera point lies on row `row` and on the line through (col, row), i.e. it is that
+// node. Accepted when that point is where the stripe's spacing expects it, the label is free and
+// no other crossing sits there. `holder_col/row`: labels of the crossings (-1: none).
+std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>& vcurves,
+                                                  const std::vector<StripeCurve>& hcurves,
+                                                  const std::vector<Crossing>& crossings, const std::vector<int>& label_col,
+                                                  const std::vector<int>& label_row, const CameraIntrinsics& camera,
+                                                  const cv::Mat& prj_u, const cv::Matx33d& fundamental, cv::Size frame_size,
+                                                  const StripeNodeParams& params);
 
 }  // namespace gridlight::detail
