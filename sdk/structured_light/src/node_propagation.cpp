@@ -213,14 +213,10 @@ std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>
           // cannot see (the default scene got 4 such nodes); only where the frame cut the other
           // family's stripe, i.e. within a grid step of the border, is the end extended.
           if (end) {
-            float across;
-            if (!curves[c].across_at(static_cast<float>(predicted), static_cast<float>(params.max_beyond_px + 2.0), across))
-              return;
+            // The border the stripe runs into, not the one beside it.
             const double extent_along = f == 0 ? frame_size.width : frame_size.height;
-            const double extent_across = f == 0 ? frame_size.height : frame_size.width;
-            const double margin = std::min({predicted, extent_along - 1.0 - predicted, static_cast<double>(across),
-                                            extent_across - 1.0 - across});
-            if (margin > std::abs(s)) return;
+            const double margin = std::min(predicted, extent_along - 1.0 - predicted);
+            if (margin > params.border_steps * std::abs(s)) return;
           }
           if (col < 0 || col >= cols || row < 0 || row >= rows || holder.count({col, row})) return;
           cands.push_back({f, static_cast<int>(c), col, row, predicted, std::abs(s)});
@@ -239,10 +235,10 @@ std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>
     if (cands.empty()) break;
 
     // Two probes on the stripe around the expected place; the epipolar line crosses between them.
-    auto cam_point = [&](int f, int curve, double along, cv::Point2d& p) {
+    auto cam_point = [&](int f, int curve, double along, double step, cv::Point2d& p) {
       const StripeCurve& sc = f == 0 ? hcurves[curve] : vcurves[curve];
       float across;
-      if (!sc.across_at(static_cast<float>(along), static_cast<float>(params.max_beyond_px + 2.0), across)) return false;
+      if (!sc.across_at(static_cast<float>(along), static_cast<float>(params.max_beyond_steps * step + 2.0), across)) return false;
       p = f == 0 ? cv::Point2d(along, across) : cv::Point2d(across, along);
       return true;
     };
@@ -250,8 +246,8 @@ std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>
     std::vector<int> probe_of(cands.size(), -1);
     for (size_t i = 0; i < cands.size(); ++i) {
       cv::Point2d a, b;
-      if (!cam_point(cands[i].family, cands[i].curve, cands[i].predicted - 2.0, a) ||
-          !cam_point(cands[i].family, cands[i].curve, cands[i].predicted + 2.0, b))
+      if (!cam_point(cands[i].family, cands[i].curve, cands[i].predicted - 2.0, cands[i].step, a) ||
+          !cam_point(cands[i].family, cands[i].curve, cands[i].predicted + 2.0, cands[i].step, b))
         continue;
       probe_of[i] = static_cast<int>(probes.size());
       probes.push_back(a);
@@ -276,13 +272,14 @@ std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>
       if (!(len > 0) || std::abs(s0 - s1) < params.min_sine * len) continue;
       const double t = cd.predicted - 2.0 + 4.0 * s0 / (s0 - s1);
       if (std::abs(t - cd.predicted) > params.max_step_error * cd.step) continue;
-      if (t < sc.samples.front().along - params.max_beyond_px || t > sc.samples.back().along + params.max_beyond_px) continue;
+      const double beyond = params.max_beyond_steps * cd.step;
+      if (t < sc.samples.front().along - beyond || t > sc.samples.back().along + beyond) continue;
       // A crossing already there (labelled or not) had its chance: its own evidence decides.
       bool occupied = false;
       for (const Mark& m : marks[cd.family][cd.curve]) occupied |= std::abs(m.along - t) < 0.3 * cd.step;
       if (occupied) continue;
       cv::Point2d p;
-      if (!cam_point(cd.family, cd.curve, t, p)) continue;
+      if (!cam_point(cd.family, cd.curve, t, cd.step, p)) continue;
       if (p.x < -0.5 || p.y < -0.5 || p.x > frame_size.width - 0.5 || p.y > frame_size.height - 0.5) continue;
       found.push_back({p, cd.col, cd.row, 0.0});
       found_from.push_back(cd);

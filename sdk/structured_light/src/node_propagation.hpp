@@ -54,7 +54,12 @@ struct StripeNodeParams {
   // The epipolar line must cross the stripe at least this steeply (sine of the angle): where they
   // run nearly parallel the crossing point is ill-defined.
   double min_sine = 0.3;
-  double max_beyond_px = 1.5;  // how far past the stripe's last sample the node may lie
+  // How far past the stripe's last sample the node may lie, in grid steps: at the frame border
+  // the stripe's last few pixels are often lost in the gap its cut crossing leaves.
+  double max_beyond_steps = 0.5;
+  // Stripe ends are extended only this close to the frame border (grid steps), where the frame
+  // cut the other family's stripe.
+  double border_steps = 0.5;
   int rounds = 2;
 };
 
