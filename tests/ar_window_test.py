@@ -234,9 +234,9 @@ def window_shows_an_overlay(work, env, xdotool, window_id):
         print("window pixels not checked: xwd (x11-apps) is not installed")
         return None
     name = lambda: subprocess.run([xdotool, "getwindowname", window_id], stdout=subprocess.PIPE, text=True,
-                                  env=env).stdout
+                                  env=env, timeout=30).stdout
     before = name()
-    subprocess.run([xwd, "-id", window_id, "-out", f"{work}/window.xwd"], env=env, check=True)
+    subprocess.run([xwd, "-id", window_id, "-out", f"{work}/window.xwd"], env=env, check=True, timeout=30)
     after = name()
     frame = lambda title: int(title.rsplit("(frame ", 1)[1].split(")")[0])
     return f"{work}/window.xwd", range(frame(before) - 1, frame(after) + 1)
@@ -260,12 +260,12 @@ def escape_ends_the_run(exe, work, env):
                 break
             time.sleep(0.2)
         found = subprocess.run([xdotool, "search", "--name", "^gridlight-ar: "], stdout=subprocess.PIPE, text=True,
-                               env=env)
+                               env=env, timeout=30)
         ids = found.stdout.split()
         if not ids:
             sys.exit("FAIL: no live window titled 'gridlight-ar: ...' while tracking")
         shot = window_shows_an_overlay(work, env, xdotool, ids[0])
-        subprocess.run([xdotool, "windowfocus", "--sync", ids[0], "key", "Escape"], env=env, check=True)
+        subprocess.run([xdotool, "windowfocus", "--sync", ids[0], "key", "Escape"], env=env, check=True, timeout=30)
         rc = app.wait(timeout=60)
     finally:
         if app.poll() is None:
