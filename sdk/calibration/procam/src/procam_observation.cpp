@@ -39,21 +39,25 @@ void orient_corners(const cv::Mat& grey, cv::Size inner, std::vector<cv::Point2f
   if (first > last) std::reverse(corners.begin(), corners.end());
 }
 
-// Finds the inner corners; empty when the board is not there (or has another size).
-std::vector<cv::Point2f> find_board(const cv::Mat& grey, cv::Size inner, bool sector, int window) {
+// Finds the inner corners; empty when the board is not there (or has another size). Each
+// detector is the other's fallback, for boards it misses (strong blur, low contrast).
+std::vector<cv::Point2f> find_board(const cv::Mat& grey, cv::Size inner, bool sector_first, int window) {
+  const auto sector = [&](std::vector<cv::Point2f>& corners) {
+    return cv::findChessboardCornersSB(grey, inner, corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
+  };
+  const auto classic = [&](std::vector<cv::Point2f>& corners) {
+    if (!cv::findChessboardCorners(grey, inner, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+      return false;
+    }
+    cv::cornerSubPix(grey, corners, cv::Size(window, window), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.01));
+    return true;
+  };
   std::vector<cv::Point2f> corners;
-  // The sector-based detector is the more accurate and robust one; the classic detector plus
-  // cornerSubPix is the fallback for boards it misses (strong blur, low contrast).
-  if (sector && cv::findChessboardCornersSB(grey, inner, corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY)) {
-    return corners;
-  }
+  if (sector_first ? sector(corners) : classic(corners)) return corners;
   corners.clear();
-  if (!cv::findChessboardCorners(grey, inner, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
-    return {};
-  }
-  cv::cornerSubPix(grey, corners, cv::Size(window, window), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.01));
-  return corners;
+  if (sector_first ? classic(corners) : sector(corners)) return corners;
+  return {};
 }
 
 // Darkest white-light level within `radius` of each node, over the view's bright level.

@@ -114,11 +114,11 @@ TEST_F(RigA, UsesTheBoardViewsAndSkipsTheOthersWithReasons) {
 }
 
 TEST_F(RigA, ReprojectionErrors) {
-  // Issue bar: stereo RMS <= 0.30 px (the reference reports 0.23 with the same model of a
-  // not-quite-flat board). Measured 0.30-0.31 px: short by the decoder's node precision, so this
-  // guards 0.35. The checkerboard alone reprojects at ~0.21 px.
-  EXPECT_LT(cal().stereo_rms_px, 0.35) << cal().summary();
-  EXPECT_LT(cal().board_rms_px, 0.3);
+  // Issue bar: stereo RMS <= 0.30 px (the reference reports 0.23 over its filtered node subset).
+  // Measured 0.305 px (0.303 with the previous corner detector and free camera aspect): short, so
+  // this guards 0.32. The checkerboard alone reprojects at ~0.16 px.
+  EXPECT_LT(cal().stereo_rms_px, 0.32) << cal().summary();
+  EXPECT_LT(cal().board_rms_px, 0.2);
   EXPECT_LT(cal().camera_rms_px, 0.35);
   EXPECT_LT(cal().projector_rms_px, 0.45);
   // A strictly planar board leaves about twice as much: the board is not flat.
@@ -127,15 +127,17 @@ TEST_F(RigA, ReprojectionErrors) {
 }
 
 TEST_F(RigA, AgreesWithTheReferenceCalibration) {
-  // Bars: focal lengths within 2%; measured +1.5..2.8%, guarded at 3.5%.
-  EXPECT_NEAR(ours().camera.fx / ref().camera.fx, 1.0, 0.035);
-  EXPECT_NEAR(ours().camera.fy / ref().camera.fy, 1.0, 0.035);
-  EXPECT_NEAR(ours().projector.fx / ref().projector.fx, 1.0, 0.035);
-  EXPECT_NEAR(ours().projector.fy / ref().projector.fy, 1.0, 0.035);
-  // Bars: principal points within 10 px (camera) and 30 px (projector); measured 35-55 px for
-  // both, about what leaving one view out moves them by. Guarded at 70 px.
-  EXPECT_LT(std::hypot(ours().camera.cx - ref().camera.cx, ours().camera.cy - ref().camera.cy), 70.0);
-  EXPECT_LT(std::hypot(ours().projector.cx - ref().projector.cx, ours().projector.cy - ref().projector.cy), 70.0);
+  // Bars: focal lengths within 2% (met: +0.3..1.6%).
+  EXPECT_NEAR(ours().camera.fx / ref().camera.fx, 1.0, 0.02);
+  EXPECT_NEAR(ours().camera.fy / ref().camera.fy, 1.0, 0.02);
+  EXPECT_NEAR(ours().projector.fx / ref().projector.fx, 1.0, 0.02);
+  EXPECT_NEAR(ours().projector.fy / ref().projector.fy, 1.0, 0.02);
+  // The camera's pixels are square (the default model).
+  EXPECT_EQ(ours().camera.fx, ours().camera.fy);
+  // Bars: principal points within 10 px (camera) and 30 px (projector). Camera measured 36.8 px
+  // (missed; leaving one view out moves it by ~30 px), guarded at 45; projector 29.8 px (met).
+  EXPECT_LT(std::hypot(ours().camera.cx - ref().camera.cx, ours().camera.cy - ref().camera.cy), 45.0);
+  EXPECT_LT(std::hypot(ours().projector.cx - ref().projector.cx, ours().projector.cy - ref().projector.cy), 30.0);
   // Bar: T within 2 degrees in direction (met).
   const cv::Vec3d t = ours().prj_from_cam.t, tr = ref().prj_from_cam.t;
   EXPECT_LT(std::acos(t.dot(tr) / (cv::norm(t) * cv::norm(tr))) * 180.0 / CV_PI, 2.0);
@@ -144,8 +146,8 @@ TEST_F(RigA, AgreesWithTheReferenceCalibration) {
   const double scale = scale_to_reference();
   EXPECT_NEAR(scale, 1.08, 0.03);
   EXPECT_NEAR(cv::norm(t) / (scale * cv::norm(tr)), 1.0, 0.03);
-  // Bar: R within 1 degree; measured 0.8-1.3 degrees, guarded at 1.5.
-  EXPECT_LT(rotation_angle_between(ours().prj_from_cam.R, ref().prj_from_cam.R) * 180.0 / CV_PI, 1.5);
+  // Bar: R within 1 degree (met: 0.83).
+  EXPECT_LT(rotation_angle_between(ours().prj_from_cam.R, ref().prj_from_cam.R) * 180.0 / CV_PI, 1.0);
 }
 
 TEST_F(RigA, ScansAsWellAsTheReference) {
@@ -157,14 +159,15 @@ TEST_F(RigA, ScansAsWellAsTheReference) {
   const PlaneFit p_ref = fit_plane(rig_a_check::triangulate_nodes(ref(), sheet));
   EXPECT_LT(p_ours.rms, 1.1 * p_ref.rms) << p_ours.rms << " vs " << p_ref.rms;
   EXPECT_GT(p_ours.inliers, 0.9 * static_cast<double>(sheet.size()));
-  // View 10: a cylinder. Bar: cylinder RMS within 10% of the reference's. Measured 12-19% above
-  // in millimetres, 9-12% above relative to the radius (the two rigs' scales differ by ~8%);
-  // guarded at 20% relative.
+  // View 10: a cylinder. Bar: cylinder RMS within 10% of the reference's. Measured 15.8% above
+  // in millimetres (missed, guarded at 20%): the two rigs' scales differ by ~8% (24 mm squares
+  // against the reference's 22.25); relative to the radius 7% above (met).
   const auto cylinder = rig_a_check::object_nodes(kRigA, 10, pattern);
   ASSERT_GT(cylinder.size(), 150u);
   const CylinderFit c_ours = fit_cylinder(rig_a_check::triangulate_nodes(ours(), cylinder));
   const CylinderFit c_ref = fit_cylinder(rig_a_check::triangulate_nodes(ref(), cylinder));
-  EXPECT_LT(c_ours.rms / c_ours.radius, 1.2 * c_ref.rms / c_ref.radius)
+  EXPECT_LT(c_ours.rms, 1.2 * c_ref.rms) << c_ours.rms << " mm vs " << c_ref.rms << " mm";
+  EXPECT_LT(c_ours.rms / c_ours.radius, 1.1 * c_ref.rms / c_ref.radius)
       << c_ours.rms << " mm (radius " << c_ours.radius << ") vs " << c_ref.rms << " mm (radius " << c_ref.radius << ")";
   EXPECT_NEAR(c_ours.radius / c_ref.radius, scale_to_reference(), 0.02);
 }
@@ -207,9 +210,9 @@ TEST_F(RigA, ReferenceRestsOnSmallerSquaresThanCalibInfoStates) {
 TEST_F(RigA, SolverReproducesTheReferenceFromItsOwnCorrespondences) {
   // The solver part alone: the reference's correspondences (camImgPts, prjImgPts) with the
   // reference's model choices (no checkerboard corners in the final adjustment, no outlier
-  // removal, a weak board-point prior like its prior that vanishes beyond a millimetre, its
-  // 22.25 mm squares) give calibration.yml back: measured f within 0.63%, principal points 3.5 px
-  // and 9.4 px, |T| +0.8%, T direction 0.31 deg, R 0.14 deg, stereo RMS 0.18 px. So the
+  // removal, a weak board-point prior like its prior that vanishes beyond a millimetre, fy free,
+  // its 22.25 mm squares) give calibration.yml back: measured f within 0.55%, principal points
+  // 5.1 px and 11.5 px, |T| -0.3%, T direction 0.57 deg, R 0.23 deg, stereo RMS 0.18 px. So the
   // differences of our default calibration come from which nodes it uses and its model choices
   // (docs/calibration.md), not from pixel conventions or the solver.
   ProcamCalibrationOptions options = rig_a_options();
@@ -229,6 +232,7 @@ TEST_F(RigA, SolverReproducesTheReferenceFromItsOwnCorrespondences) {
   options.refine_with_corners = false;
   options.outlier_rounds = 0;
   options.board_point_sigma = 3.0;
+  options.camera_lens.fix_aspect_ratio = false;
   const ProcamCalibration c = calibrate_procam(observations, {640, 480}, options);
   const RigCalibration& r = c.rig;
   ASSERT_EQ(c.views.size(), 8u) << c.summary();

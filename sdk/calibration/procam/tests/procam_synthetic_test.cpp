@@ -15,7 +15,8 @@ namespace {
 RigCalibration known_rig() {
   RigCalibration rig;
   rig.camera.image_size = {640, 480};
-  rig.camera.fx = 1060, rig.camera.fy = 1058, rig.camera.cx = 335, rig.camera.cy = 236;
+  // Square camera pixels, as the default model has them.
+  rig.camera.fx = 1060, rig.camera.fy = 1060, rig.camera.cx = 335, rig.camera.cy = 236;
   rig.camera.distortion = {0.12, -0.25, 0.001, -0.002};
   rig.projector.image_size = {800, 600};
   rig.projector.fx = 1570, rig.projector.fy = 1572, rig.projector.cx = 410, rig.projector.cy = 630;
@@ -115,6 +116,16 @@ TEST(ProcamSynthetic, RecoversTheRigFromNoiselessObservations) {
   EXPECT_TRUE(cal.skipped.empty());
   EXPECT_LT(cal.stereo_rms_px, 0.01);
   expect_close(cal.rig, rig, 1e-4, 0.2, 1e-4, 0.01);
+
+  // A camera with non-square pixels, with fy free.
+  RigCalibration oblong = rig;
+  oblong.camera.fy = 1058;
+  ProcamCalibrationOptions free_aspect = options;
+  free_aspect.camera_lens.fix_aspect_ratio = false;
+  const ProcamCalibration c2 =
+      calibrate_procam(observe(oblong, options.board, 0.0, 0.0).views, rig.camera.image_size, free_aspect);
+  EXPECT_LT(c2.stereo_rms_px, 0.01);
+  expect_close(c2.rig, oblong, 1e-4, 0.2, 1e-4, 0.01);
 }
 
 // Mislabelled nodes (one stripe off) must not move the result: with them the calibration lands

@@ -4,11 +4,11 @@
 //
 // Method (each stage timed in ProcamCalibration::timings):
 //  1. board      The checkerboard's inner corners in the white-light image
-//                (cv::findChessboardCornersSB; the classic detector + cv::cornerSubPix as the
-//                fallback), ordered from the dark end (see procam_observation.cpp). Views
+//                (cv::findChessboardCorners + cv::cornerSubPix; cv::findChessboardCornersSB as
+//                the fallback), ordered from the dark end (see procam_observation.cpp). Views
 //                without a board, or with a different board size, are skipped with the reason.
-//  2. camera     cv::calibrateCamera on the corners: camera intrinsics and one board pose per
-//                view. Views that reproject far worse than the rest are dropped and the camera
+//  2. camera     cv::calibrateCamera on the corners (square pixels by default): camera
+//                intrinsics and one board pose per view. Views that reproject far worse than the rest are dropped and the camera
 //                is recalibrated (a mis-ordered corner set would otherwise bend it).
 //  3. grid       The colour-grid image decoded by GridDecoder (no rig yet: we are making it).
 //                Nodes are kept only where the white-light image is bright around them: on the
@@ -98,11 +98,14 @@ struct ProcamCalibrationOptions {
     bool fix_aspect_ratio = false;     // fy = fx (square pixels)
     bool fix_principal_point = false;  // (cx, cy) held at the image centre
   };
-  LensModel camera_lens, projector_lens;
-  // Stage 1: the checkerboard detector. true: cv::findChessboardCornersSB (classic detector +
-  // cornerSubPix as the fallback); false: the classic detector + cornerSubPix with a window of
-  // corner_subpix_window px (half size) always.
-  bool sector_corner_detector = true;
+  // The camera's pixels are square by default: fy free did not predict held-out views better
+  // on rig-a (docs/calibration.md); the projector's fy stays free (holding it predicted worse).
+  LensModel camera_lens{true, true, false}, projector_lens;
+  // Stage 1: the checkerboard detector tried first, the other being the fallback. true:
+  // cv::findChessboardCornersSB; false: cv::findChessboardCorners + cv::cornerSubPix with a
+  // window of corner_subpix_window px (half size).
+  // The classic one by default: its corners fit the camera model better on held-out views.
+  bool sector_corner_detector = false;
   int corner_subpix_window = 5;
   // Stage 7: the weight of the projector residuals against the camera's (1: equal pixels).
   double projector_weight = 1.0;
