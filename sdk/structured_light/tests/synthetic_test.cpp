@@ -43,12 +43,36 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
     const sim::RenderedFrame frame = vr.render(image, {}, k);
     const ScanResult result = scanner.scan(frame.image);
     const synthetic::TruthScore s = synthetic::score(result, frame, pattern);
+    std::printf("scene %zu: visible %d, decoded %d, correct %d, visible found %d\n", k, s.visible, s.decoded, s.correct,
+                s.visible_decoded);
     ASSERT_GT(s.visible, 200) << "scene " << k;
     EXPECT_GE(s.correct, 0.99 * s.decoded) << "scene " << k;  // 99.5% over the 20-scene sweep (docs)
-    EXPECT_GE(s.visible_decoded, 0.85 * s.visible) << "scene " << k;
+    EXPECT_GE(s.visible_decoded, 0.90 * s.visible) << "scene " << k;  // measured 92.3% and 96.4%
     EXPECT_LE(s.median_error_mm, 0.5) << "scene " << k;
     EXPECT_GT(s.median_depth_mm, 900.0) << "scene " << k;
   }
+}
+
+// The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,
+// albedo, ambient light, noise and blur), pooled: the figure the 97% bar is about, pinned at the
+// level reached (docs/structured_light.md: 95.0% over all 20; the bar is missed).
+TEST(SyntheticTest, SweepScenesPooled) {
+  const LoadedRig rig = sim::default_rig();
+  const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
+  const cv::Mat image = render_pattern(pattern);
+  const Scanner scanner(pattern, rig.rig);
+  const std::vector<synthetic::SweepScene> scenes = synthetic::sweep_scenes(8);
+  int visible = 0, found = 0, decoded = 0, correct = 0;
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const sim::VirtualRig vr(rig.rig, scenes[k].scene, scenes[k].options);
+    const sim::RenderedFrame frame = vr.render(image, {}, k);
+    const synthetic::TruthScore s = synthetic::score(scanner.scan(frame.image), frame, pattern);
+    visible += s.visible, found += s.visible_decoded, decoded += s.decoded, correct += s.correct;
+  }
+  std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
+  ASSERT_GT(visible, 2000);
+  EXPECT_GE(found, 0.955 * visible);  // measured 2244 of 2336 (96.1%)
+  EXPECT_GE(correct, 0.995 * decoded);
 }
 
 // The tracking issue's scene: the textured Lee Perry-Smith head before the textured graf plane,
@@ -73,11 +97,11 @@ TEST(SyntheticTest, TexturedHeadScene) {
   std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
               s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
   ASSERT_GT(s.visible, 250);
-  // Measured: 206 decoded, 206 correct, 205 of 284 visible found (72%), 49 on the head itself.
-  EXPECT_GE(s.decoded, 185);
-  EXPECT_GE(on_head, 40);
+  // Measured: 232 decoded, 232 correct, 230 of 284 visible found (81%), 66 on the head itself.
+  EXPECT_GE(s.decoded, 220);
+  EXPECT_GE(on_head, 60);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
-  EXPECT_GE(s.visible_decoded, 0.65 * s.visible);
+  EXPECT_GE(s.visible_decoded, 0.78 * s.visible);
   EXPECT_LE(s.median_error_mm, 0.5);
 }
 
