@@ -5,8 +5,9 @@
 //
 // name=value overrides options (sigma, points, white, window, mad, rounds, k, square, corners,
 // homography, tangcam, tangprj, aspectcam, aspectprj, ppcam, ppprj, sb, subpix, pw, huber, slide);
-// holdout=1 calibrates on all views but one and tests on that one, in turn; loo=1 also calibrates once per left-out view, to show how well these views fix
-// each parameter; refnodes=1 replaces our decoded nodes by the reference's own correspondences
+// holdout=1 calibrates on all views but one and tests the rig on that one, in turn (see
+// held_out_check); loo=1 also calibrates once per left-out view, to show how well these views
+// fix each parameter; refnodes=1 replaces our decoded nodes by the reference's own correspondences
 // (camImgPts, prjImgPts, with our checkerboard corners), which tells the solver's part of a
 // difference from the node detection's; refsubset=1 keeps only those of our decoded nodes that
 // the reference kept too (our positions, its selection).
