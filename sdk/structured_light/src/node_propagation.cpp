@@ -81,20 +81,29 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
       // (col, row) implied by each decoded neighbour.
       std::pair<int, int> hyp[4];
       int count = 0;
-      bool from[4] = {false, false, false, false};  // west, east, north, south
+      int side_of[4] = {0, 0, 0, 0};  // 0 west, 1 east, 2 north, 3 south
       auto add = [&](int side, int other, int dc, int dr) {
         if (other < 0 || label_col[other] < 0 || label_row[other] < 0) return;
+        side_of[count] = side;
         hyp[count++] = {label_col[other] + dc, label_row[other] + dr};
-        from[side] = true;
       };
       add(0, nb[k].west, 1, 0);
       add(1, nb[k].east, -1, 0);
       add(2, nb[k].north, 0, 1);
       add(3, nb[k].south, 0, -1);
       if (count == 0) continue;
-      // Neighbours that disagree mean one of them (or the topology) is wrong here: no guess.
-      if (!std::all_of(hyp, hyp + count, [&](const std::pair<int, int>& h) { return h == hyp[0]; })) continue;
-      const auto [col, row] = hyp[0];
+      // Neighbours that disagree mean one of them (or the topology) is wrong here: no guess,
+      // unless three outvote one.
+      int best = 0, best_votes = 0;
+      for (int i = 0; i < count; ++i) {
+        const int votes = static_cast<int>(std::count(hyp, hyp + count, hyp[i]));
+        if (votes > best_votes) best_votes = votes, best = i;
+      }
+      if (best_votes < count && best_votes < 3) continue;
+      const auto [col, row] = hyp[best];
+      bool from[4] = {false, false, false, false};  // sides whose neighbour agrees
+      for (int i = 0; i < count; ++i)
+        if (hyp[i] == hyp[best]) from[side_of[i]] = true;
       if (col < 0 || col >= cols || row < 0 || row >= rows) continue;
       if (holder.count({col, row})) continue;
       const double limit = crossings[k].four_arms ? params.max_epipolar_px : params.three_arm_max_epipolar_px;
@@ -117,8 +126,8 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
       const bool between = (from[0] && from[1]) || (from[2] && from[3]);
       const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
       const int mismatches = (vl >= 0 && vl != expected_cols[col]) + (hl >= 0 && hl != expected_rows[row]);
-      if (!between && (mismatches > 1 || (mismatches == 1 && count < 2 && !crossings[k].four_arms))) continue;
-      proposals.push_back({k, col, row, count, d});
+      if (!between && (mismatches > 1 || (mismatches == 1 && best_votes < 2 && !crossings[k].four_arms))) continue;
+      proposals.push_back({k, col, row, best_votes, d});
     }
     if (proposals.empty()) break;
     // Two crossings proposing one label in the same round: neither is trusted.

@@ -71,7 +71,7 @@ TEST(SyntheticTest, SweepScenesPooled) {
   }
   std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
   ASSERT_GT(visible, 2000);
-  // Measured 2238 of 2336 (95.8%) with GCC 12 Release and 2089 of 2235 (93.5%) with clang 14
+  // Measured 2241 of 2336 (95.9%) with GCC 12 Release and 2089 of 2235 (93.5%) with clang 14
   // ASan+UBSan, whose rendered sweep frames differ (other visible counts).
   EXPECT_GE(found, 0.93 * visible);
   EXPECT_GE(correct, 0.995 * decoded);
