@@ -31,6 +31,9 @@ void PoseEstimatorOptions::check() const {
     throw InvalidArgument("pose: seed_inliers must be in [4, min_inliers]");
   }
   if (!(max_rotation_sigma_deg >= 0)) throw InvalidArgument("pose: max_rotation_sigma_deg must be >= 0");
+  if (!(min_refined_fraction >= 0 && min_refined_fraction <= 1)) {
+    throw InvalidArgument("pose: min_refined_fraction must be in [0, 1]");
+  }
   if (min_support_inliers < min_inliers) throw InvalidArgument("pose: min_support_inliers must be >= min_inliers");
   if (!(max_position_sigma_percent >= 0)) throw InvalidArgument("pose: max_position_sigma_percent must be >= 0");
   if (!(guided_radius_px > 0)) throw InvalidArgument("pose: guided_radius_px must be > 0");
@@ -508,7 +511,9 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   // Guided matching may add support, never create it: on repetitive texture (a checkerboard) a
   // wrong pose from a handful of ratio-test inliers collects plenty of aliased guided matches.
-  if (static_cast<int>(refined.inliers.size()) < options_.min_inliers) {
+  const bool refinement_holds =
+      from_candidates || static_cast<double>(refined.inliers.size()) >= options_.min_refined_fraction * inliers.rows;
+  if (static_cast<int>(refined.inliers.size()) < options_.min_inliers || !refinement_holds) {
     est.inliers = static_cast<int>(refined.inliers.size());
     est.rms_px = refined.rms_px;
     est.reason = TrackingReason::kTooFewInliers;

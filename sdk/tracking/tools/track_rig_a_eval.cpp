@@ -9,7 +9,9 @@
 //            ground truth cam_b_from_cam_a = T_b * inverse(T_a) from camRvecs/camTvecs.
 //
 //   gridlight_track_rig_a_eval [--mode rotation|pairs|both] [--per-view 120] [--seed 1] [--views 1,2,..]
-//                              [--csv FILE] [--diagnose 1] [--ext-gap G]
+//                              [--csv FILE] [--diagnose 1] [--ext-gap G] [--refined-fraction F]
+//   --refined-fraction F  PoseEstimatorOptions::min_refined_fraction (0: off).
+//   --planar-thickness F  PoseEstimatorOptions::planar_thickness_fraction (0: no twin test).
 //   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
 //                 Rotation mode prints, per view, how far the map points lie from the board
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
@@ -42,6 +44,7 @@ namespace {
 bool g_diagnose = false;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
+double g_refined_fraction = -1, g_planar_thickness = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
@@ -60,6 +63,8 @@ SessionOptions eval_options() {
   if (g_colocated_px >= 0) o.tracker.pose.colocated_px = g_colocated_px;
   if (g_max_sigma >= 0) o.tracker.pose.max_position_sigma_percent = g_max_sigma;
   if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
+  if (g_refined_fraction >= 0) o.tracker.pose.min_refined_fraction = g_refined_fraction;
+  if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
   return o;
 }
 
@@ -444,6 +449,8 @@ int main(int argc, char** argv) {
     else if (a == "--ransac-px") g_ransac_px = std::atof(v.c_str());
     else if (a == "--max-rms") g_max_rms = std::atof(v.c_str());
     else if (a == "--ext-gap") g_ext_gap = std::atof(v.c_str());
+    else if (a == "--refined-fraction") g_refined_fraction = std::atof(v.c_str());
+    else if (a == "--planar-thickness") g_planar_thickness = std::atof(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {

@@ -69,6 +69,10 @@ struct PoseEstimatorOptions {
   // A pose standing on candidate support needs this many inliers (every gross support pose on the
   // rig-a warps had 15-26, the right ones up to 100).
   int min_support_inliers = 30;
+  // A RANSAC pose whose LM refinement keeps fewer than this fraction of its inliers is no pose:
+  // the minimal solution was ill-conditioned (on the rig-a warps with the plane-extended maps, a
+  // 78 deg-off pose kept 18 of 27 right inliers, then guided matching restored all 27).
+  double min_refined_fraction = 0.85;
   MinimalSolver solver = MinimalSolver::kAP3P;
   int ransac_iterations = 300;
   double ransac_threshold_px = 2.0;
