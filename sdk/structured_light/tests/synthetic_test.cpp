@@ -55,7 +55,7 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
 
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,
 // albedo, ambient light, noise and blur), pooled: the figure the 97% bar is about, pinned at the
-// level reached (docs/structured_light.md: 94.7% over all 20; the bar is missed).
+// level reached (docs/structured_light.md: 94.8% over all 20; the bar is missed).
 TEST(SyntheticTest, SweepScenesPooled) {
   const LoadedRig rig = sim::default_rig();
   const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
