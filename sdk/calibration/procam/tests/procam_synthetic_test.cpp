@@ -15,8 +15,7 @@ namespace {
 RigCalibration known_rig() {
   RigCalibration rig;
   rig.camera.image_size = {640, 480};
-  // Square camera pixels, as the default model has them.
-  rig.camera.fx = 1060, rig.camera.fy = 1060, rig.camera.cx = 335, rig.camera.cy = 236;
+  rig.camera.fx = 1060, rig.camera.fy = 1058, rig.camera.cx = 335, rig.camera.cy = 236;
   rig.camera.distortion = {0.12, -0.25, 0.001, -0.002};
   rig.projector.image_size = {800, 600};
   rig.projector.fx = 1570, rig.projector.fy = 1572, rig.projector.cx = 410, rig.projector.cy = 630;
@@ -86,10 +85,19 @@ Synthetic observe(const RigCalibration& rig, const BoardSpec& board, double nois
   return s;
 }
 
+// known_rig()'s camera has non-square pixels (fy 1058), so its model leaves fy free; the tests of
+// the default model (square pixels) use square_pixel_rig() and default_model().
 ProcamCalibrationOptions synthetic_options() {
   ProcamCalibrationOptions options;
   options.projector_size = {800, 600};
   options.canvas_size = {1920, 1440};
+  options.camera_lens.fix_aspect_ratio = false;
+  return options;
+}
+
+ProcamCalibrationOptions default_model() {
+  ProcamCalibrationOptions options = synthetic_options();
+  options.camera_lens = ProcamCalibrationOptions().camera_lens;
   return options;
 }
 
@@ -107,9 +115,17 @@ void expect_close(const RigCalibration& got, const RigCalibration& want, double 
   EXPECT_LT(rotation_angle_between(got.prj_from_cam.R, want.prj_from_cam.R) * 180.0 / CV_PI, r_deg);
 }
 
+// known_rig() with square camera pixels, as the default model has them.
+RigCalibration square_pixel_rig() {
+  RigCalibration rig = known_rig();
+  rig.camera.fy = rig.camera.fx;
+  return rig;
+}
+
 TEST(ProcamSynthetic, RecoversTheRigFromNoiselessObservations) {
-  const RigCalibration rig = known_rig();
-  const ProcamCalibrationOptions options = synthetic_options();
+  const RigCalibration rig = square_pixel_rig();
+  const ProcamCalibrationOptions options = default_model();
+  ASSERT_TRUE(options.camera_lens.fix_aspect_ratio);
   const Synthetic s = observe(rig, options.board, 0.0, 0.0);
   const ProcamCalibration cal = calibrate_procam(s.views, rig.camera.image_size, options);
   EXPECT_EQ(cal.views.size(), 8u);
@@ -118,12 +134,9 @@ TEST(ProcamSynthetic, RecoversTheRigFromNoiselessObservations) {
   expect_close(cal.rig, rig, 1e-4, 0.2, 1e-4, 0.01);
 
   // A camera with non-square pixels, with fy free.
-  RigCalibration oblong = rig;
-  oblong.camera.fy = 1058;
-  ProcamCalibrationOptions free_aspect = options;
-  free_aspect.camera_lens.fix_aspect_ratio = false;
+  const RigCalibration oblong = known_rig();
   const ProcamCalibration c2 =
-      calibrate_procam(observe(oblong, options.board, 0.0, 0.0).views, rig.camera.image_size, free_aspect);
+      calibrate_procam(observe(oblong, options.board, 0.0, 0.0).views, rig.camera.image_size, synthetic_options());
   EXPECT_LT(c2.stereo_rms_px, 0.01);
   expect_close(c2.rig, oblong, 1e-4, 0.2, 1e-4, 0.01);
 }
@@ -247,8 +260,7 @@ TEST(ProcamOptions, CheckNamesTheField) {
 // The lens model's constraints hold exactly in the result, and a rig that obeys them (square
 // pixels, a projector without tangential distortion) is recovered as well as with free models.
 TEST(ProcamSynthetic, HeldLensParametersStayHeldAndTheRigIsRecovered) {
-  RigCalibration rig = known_rig();
-  rig.camera.fy = rig.camera.fx;
+  RigCalibration rig = square_pixel_rig();
   rig.projector.fy = rig.projector.fx;
   ProcamCalibrationOptions options = synthetic_options();
   options.camera_lens.fix_aspect_ratio = options.projector_lens.fix_aspect_ratio = true;
@@ -274,10 +286,10 @@ TEST(ProcamSynthetic, HeldLensParametersStayHeldAndTheRigIsRecovered) {
 // projector weight and a Huber loss change how residuals count, not where the optimum of exact
 // data is.
 TEST(ProcamSynthetic, ResidualModelsRecoverTheRigFromNoiselessObservations) {
-  const RigCalibration rig = known_rig();
+  const RigCalibration rig = square_pixel_rig();
   const Synthetic s = observe(rig, synthetic_options().board, 0.0, 0.0);
   for (int variant = 0; variant < 3; ++variant) {
-    ProcamCalibrationOptions options = synthetic_options();
+    ProcamCalibrationOptions options = default_model();
     if (variant == 0) options.board_points_slide = true;
     if (variant == 1) options.projector_weight = 0.5;
     if (variant == 2) options.huber_px = 0.5;
