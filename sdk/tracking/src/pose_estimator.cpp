@@ -187,7 +187,8 @@ bool nearly_planar(const std::vector<cv::Point3f>& points, const std::vector<int
 
 TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                                    const CameraIntrinsics& camera, const PoseEstimatorOptions& o, RefinedPose& pose) {
-  if (!nearly_planar(points, pose.inliers, o.planar_thickness_fraction)) return TrackingReason::kNone;
+  const bool planar = nearly_planar(points, pose.inliers, o.planar_thickness_fraction);
+  if (!planar && !o.second_opinion) return TrackingReason::kNone;
   std::vector<cv::Point3f> in_points;
   std::vector<cv::Point2f> in_pixels;
   for (int i : pose.inliers) {
@@ -195,13 +196,34 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
     in_pixels.push_back(pixels[i]);
   }
   std::vector<cv::Mat> rvecs, tvecs;
-  try {
-    cv::solvePnPGeneric(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvecs, tvecs, false,
-                        cv::SOLVEPNP_IPPE);
-  } catch (const cv::Exception&) {
-    return TrackingReason::kNone;  // IPPE refuses degenerate input; the other checks still apply
+  if (planar) {
+    try {
+      cv::solvePnPGeneric(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvecs, tvecs, false,
+                          cv::SOLVEPNP_IPPE);
+    } catch (const cv::Exception&) {
+      rvecs.clear();  // IPPE refuses degenerate input; the other checks still apply
+      tvecs.clear();
+    }
   }
-  // Both IPPE solutions and the current pose, each refined on the same inliers; RMS over them all.
+  // The second opinion: EPnP on all the final inliers, independent of the RANSAC start. LM from a
+  // bad minimal solution can settle in a pose tens of degrees off that still fits every right
+  // correspondence within the threshold (rig-a warp, view 07: 122 of 122 inliers right, 0.91 px,
+  // 32 deg off); EPnP + LM on the same inliers lands on the true one, which fits better.
+  if (o.second_opinion && in_points.size() >= 6) {
+    cv::Mat r, t;
+    try {
+      if (cv::solvePnP(in_points, in_pixels, K_of(camera), camera.distortion_mat(), r, t, false, cv::SOLVEPNP_EPNP) &&
+          cv::checkRange(r) && cv::checkRange(t)) {
+        rvecs.push_back(r);
+        tvecs.push_back(t);
+      }
+    } catch (const cv::Exception&) {
+      // degenerate input: no second opinion
+    }
+  }
+  if (rvecs.empty()) return TrackingReason::kNone;
+  // The IPPE solutions, the second opinion and the current pose, each refined on the same
+  // inliers; RMS over them all.
   std::vector<std::pair<double, RigidTransform>> candidates;
   auto rms_of = [&](const RigidTransform& t) {
     std::vector<cv::Point2f> proj;
@@ -551,7 +573,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.reason = TrackingReason::kNone;
-  if (options_.planar_thickness_fraction > 0) {
+  if (options_.planar_thickness_fraction > 0 || options_.second_opinion) {
     est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined);
     timer.lap(est.timings, "planar");
   }

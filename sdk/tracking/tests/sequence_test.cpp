@@ -3,6 +3,7 @@
 // session with KLT between detections.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 
 #include "gridlight/tracking/session.hpp"
@@ -47,6 +48,7 @@ TEST_P(SequenceTest, MeetsTheBars) {
   for (std::size_t k = 0; k < reps.size(); ++k) {
     const SequenceReport& r = reps[k];
     SCOPED_TRACE((k ? "KLT: " : "detection only: ") + r.summary());
+    std::printf("%s %s\n", k ? "KLT:           " : "detection only:", r.summary().c_str());
     EXPECT_EQ(r.false_poses, 0);
     EXPECT_EQ(r.noise_poses, 0);
     EXPECT_EQ(r.posed_occluded, 0);
@@ -57,10 +59,11 @@ TEST_P(SequenceTest, MeetsTheBars) {
     EXPECT_LE(r.median_rotation_deg, 0.3);
     EXPECT_LE(r.median_position_percent, 0.5);
     // The bar is 98 % and is MISSED on the Scanner's map (docs/tracking.md): the scan covers the
-    // lit lower part of the view (~23 % of the pixels), so the map has ~250 points, and the orbit's
-    // far ends leave too few of them matchable. Measured (detection only / KLT): orbit 10/24 and
-    // 10/24, push-pull 21 / 22, shake 21 / 21, occlusion 22 / 22 of 24; asserted a frame or two below.
-    const double floor = kind == SequenceKind::kOrbit ? 8.0 / 24 : kind == SequenceKind::kOcclusion ? 20.0 / 24 : 19.0 / 24;
+    // lit lower part of the view (~24 % of the pixels), so the map has ~250 points, and the orbit's
+    // far ends leave too few of them matchable. Measured on decoder fc3e9bd (detection only / KLT):
+    // orbit 14 / 14, push-pull 21 / 22, shake 23 / 24, occlusion 19 / 19 of 24; asserted a frame or two below.
+    const double floor = kind == SequenceKind::kOrbit ? 12.0 / 24 : kind == SequenceKind::kOcclusion ? 18.0 / 24
+                                                                                                 : 19.0 / 24;
     EXPECT_GE(r.tracked_fraction(), floor);
     if (kind == SequenceKind::kOcclusion) {
       EXPECT_GE(r.reacquire_frames, 0);

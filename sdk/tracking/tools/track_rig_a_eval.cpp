@@ -12,6 +12,7 @@
 //                              [--csv FILE] [--diagnose 1] [--ext-gap G] [--refined-fraction F]
 //   --refined-fraction F  PoseEstimatorOptions::min_refined_fraction (0: off).
 //   --planar-thickness F  PoseEstimatorOptions::planar_thickness_fraction (0: no twin test).
+//   --second-opinion 0|1  PoseEstimatorOptions::second_opinion.
 //   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
 //                 Rotation mode prints, per view, how far the map points lie from the board
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
@@ -45,6 +46,7 @@ bool g_diagnose = false;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
 double g_refined_fraction = -1, g_planar_thickness = -1;
+int g_second_opinion = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
@@ -65,6 +67,7 @@ SessionOptions eval_options() {
   if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
   if (g_refined_fraction >= 0) o.tracker.pose.min_refined_fraction = g_refined_fraction;
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
+  if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
   return o;
 }
 
@@ -208,6 +211,14 @@ void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::F
   count(t.matches, &t.ransac_inliers, c.ransac, c.ransac_ok);
   count(t.matches, &t.refined_inliers, c.refined, c.refined_ok);
   count(t.final_pairs, &t.final_inliers, c.final_in, c.final_ok);
+  if (est.cam_from_world && rotation_angle_between(est.cam_from_world->R, truth.R) / kDeg > 5) {
+    int right = 0;
+    for (int k : t.final_inliers) right += correct(t.final_pairs[k].first, t.final_pairs[k].second);
+    std::printf("    gross pose: %zu final inliers, %d of them within %.0f px of the true projection; ratio %zu, "
+                "RANSAC %zu, refined %zu, guided %d, support %d, rms %.2f\n", t.final_inliers.size(), right, kHitPx,
+                t.matches.size(), t.ransac_inliers.size(), t.refined_inliers.size(), t.guided_kept ? 1 : 0,
+                t.candidate_kept ? 1 : 0, est.rms_px);
+  }
   if (est.cam_from_world && t.candidate_kept) {
     // Evidence of a support pose, to tune its checks: how many of its inliers are ratio-test
     // matches or nearest neighbours, against the error.
@@ -451,6 +462,7 @@ int main(int argc, char** argv) {
     else if (a == "--ext-gap") g_ext_gap = std::atof(v.c_str());
     else if (a == "--refined-fraction") g_refined_fraction = std::atof(v.c_str());
     else if (a == "--planar-thickness") g_planar_thickness = std::atof(v.c_str());
+    else if (a == "--second-opinion") g_second_opinion = std::atoi(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {

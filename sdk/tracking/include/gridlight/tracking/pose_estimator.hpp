@@ -23,6 +23,8 @@
 //               twin (the plane tilted the other way, cv::solvePnPGeneric IPPE gives both) that
 //               fits almost as well; both are refined and the better is kept only when its RMS is
 //               clearly lower (planar_ambiguity_ratio), else there is no pose (kAmbiguousPose).
+//               For any shape (second_opinion), an EPnP pose of the inliers, refined, is one more
+//               candidate: LM from a poor RANSAC start can stop tens of degrees off.
 //  4. verdict   a pose is only returned when every check holds: enough matches, enough inliers,
 //               enough of the matches are inliers, the RMS is low, all inliers lie in front of the
 //               camera and they are not bunched in a small patch of the image. Otherwise the result
@@ -90,6 +92,9 @@ struct PoseEstimatorOptions {
   double planar_thickness_fraction = 0.15;
   // The twin must have at least this times the RMS of the chosen pose.
   double planar_ambiguity_ratio = 1.6;
+  // Step 3c also refines an EPnP pose of the final inliers (any shape) as a further candidate: the
+  // better-fitting one is kept, and a distinct one fitting about as well makes the pose ambiguous.
+  bool second_opinion = true;
   // Conditioning: the standard deviations of the rotation (deg) and of the camera centre (% of
   // the inliers' median depth) predicted from the inliers' geometry (Gauss-Newton covariance at
   // 1 px keypoint noise) must stay below these; 0 = off. A small or distant patch lets rotation
@@ -185,8 +190,9 @@ struct RefinedPose {
 RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                         const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px);
 
-// Step 3c on a refined pose: may replace `pose` by its better planar twin; kAmbiguousPose when
-// the two fit about equally, kNone otherwise (also for non-planar support).
+// Step 3c on a refined pose: may replace `pose` by its better planar twin or by the refined EPnP
+// pose of its inliers (second_opinion); kAmbiguousPose when a distinct one fits about equally,
+// kNone otherwise.
 TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                                    const CameraIntrinsics& camera, const PoseEstimatorOptions& options,
                                    RefinedPose& pose);
