@@ -184,19 +184,30 @@ VirtualRigOptions default_virtual_rig_options() {
 
 cv::Mat procedural_texture(int size, std::uint64_t seed) {
   cv::RNG rng(seed);
+  // Each draw is its own statement: C++ leaves the order of function arguments unspecified (GCC
+  // evaluates the last first, clang the first), and a texture must not depend on the compiler.
+  // The order is the one GCC used when the scenes' figures in the docs were measured.
+  const auto draw_colour = [&](int lo, int hi) {
+    const int c2 = rng.uniform(lo, hi), c1 = rng.uniform(lo, hi), c0 = rng.uniform(lo, hi);
+    return cv::Scalar(c0, c1, c2);
+  };
+  const auto draw_point = [&](int lo, int hi) {
+    const int y = rng.uniform(lo, hi), x = rng.uniform(lo, hi);
+    return cv::Point(x, y);
+  };
   cv::Mat tex(size, size, CV_8UC3);
-  tex.setTo(cv::Scalar(rng.uniform(80, 200), rng.uniform(80, 200), rng.uniform(80, 200)));
+  tex.setTo(draw_colour(80, 200));
   for (int i = 0; i < 600; ++i) {
-    const cv::Scalar colour(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
-    const cv::Point c(rng.uniform(0, size), rng.uniform(0, size));
+    const cv::Scalar colour = draw_colour(0, 256);
+    const cv::Point c = draw_point(0, size);
     const int r = rng.uniform(size / 200 + 2, size / 12);
     if (rng.uniform(0, 3) == 0) {
-      cv::rectangle(tex, c, c + cv::Point(rng.uniform(-r, r), rng.uniform(-r, r)), colour, cv::FILLED);
+      cv::rectangle(tex, c, c + draw_point(-r, r), colour, cv::FILLED);
     } else if (rng.uniform(0, 2) == 0) {
       cv::circle(tex, c, r, colour, cv::FILLED, cv::LINE_AA);
     } else {
-      cv::line(tex, c, c + cv::Point(rng.uniform(-3 * r, 3 * r), rng.uniform(-3 * r, 3 * r)), colour,
-               rng.uniform(1, 4), cv::LINE_AA);
+      const int thickness = rng.uniform(1, 4);
+      cv::line(tex, c, c + draw_point(-3 * r, 3 * r), colour, thickness, cv::LINE_AA);
     }
   }
   return tex;

@@ -50,10 +50,14 @@ TEST(BadInputTest, NoiseAndNaturalPhotos) {
   // Stripes of random colours on a random lattice: grid-like but no code.
   cv::Mat lattice(480, 640, CV_8UC3, cv::Scalar::all(0));
   std::mt19937 rng(7);
-  for (int x = 10; x < 640; x += 17)
-    cv::line(lattice, {x, 0}, {x, 479}, cv::Scalar(rng() % 256, rng() % 256, rng() % 256), 2);
-  for (int y = 10; y < 480; y += 13)
-    cv::line(lattice, {0, y}, {639, y}, cv::Scalar(rng() % 256, rng() % 256, rng() % 256), 2);
+  // Last channel drawn first, as GCC evaluated the former cv::Scalar(rng(), rng(), rng()): argument
+  // order is unspecified, and the lattice must not depend on the compiler.
+  const auto random_colour = [&rng] {
+    const double c2 = rng() % 256, c1 = rng() % 256, c0 = rng() % 256;
+    return cv::Scalar(c0, c1, c2);
+  };
+  for (int x = 10; x < 640; x += 17) cv::line(lattice, {x, 0}, {x, 479}, random_colour(), 2);
+  for (int y = 10; y < 480; y += 13) cv::line(lattice, {0, y}, {639, y}, random_colour(), 2);
   expect_nothing_confident(decoder.decode(lattice), "random-colour lattice");
   const std::string data = GRIDLIGHT_DATA_DIR;
   for (const std::string& path : {data + "/images/opencv_samples/box_in_scene.png", data + "/images/opencv_samples/graf1.png",

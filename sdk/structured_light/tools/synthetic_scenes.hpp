@@ -36,19 +36,33 @@ inline std::vector<SweepScene> sweep_scenes(int count) {
     sim::SceneObject back;
     back.name = "backdrop";
     back.mesh = sim::make_plane(900, 700, 8, 8);
-    back.world_from_object = RigidTransform::from_rodrigues({uni(-0.3, 0.3), uni(-0.3, 0.3), 0}, {0, 0, uni(1050, 1300)});
+    // Every draw is its own statement: C++ leaves the order of function arguments unspecified
+    // (GCC evaluates the last first, clang the first), and the sweep must be the same scenes for
+    // every compiler. The order is the one GCC used when the figures in the docs were measured.
+    const double back_z = uni(1050, 1300);
+    const double back_rx = uni(-0.3, 0.3), back_ry = uni(-0.3, 0.3);
+    back.world_from_object = RigidTransform::from_rodrigues({back_rx, back_ry, 0}, {0, 0, back_z});
     const float a = static_cast<float>(uni(0.3, 0.95));
     back.albedo = {a * static_cast<float>(uni(0.8, 1.0)), a * static_cast<float>(uni(0.8, 1.0)), a};
     sw.scene.objects.push_back(back);
     sim::SceneObject obj;
     obj.name = "object";
     const int shape = k % 3;
-    obj.mesh = shape == 0 ? sim::make_sphere(static_cast<float>(uni(60, 120)))
-               : shape == 1 ? sim::make_box(static_cast<float>(uni(80, 180)), static_cast<float>(uni(80, 180)),
-                                            static_cast<float>(uni(80, 180)))
-                            : sim::make_cylinder(static_cast<float>(uni(50, 100)), static_cast<float>(uni(150, 250)));
-    obj.world_from_object = RigidTransform::from_rodrigues({uni(-0.6, 0.6), uni(-0.6, 0.6), uni(-0.6, 0.6)},
-                                                           {uni(-60, 60), uni(40, 160), uni(850, 1050)});
+    if (shape == 0) {
+      obj.mesh = sim::make_sphere(static_cast<float>(uni(60, 120)));
+    } else if (shape == 1) {
+      const float side_c = static_cast<float>(uni(80, 180));
+      const float side_b = static_cast<float>(uni(80, 180));
+      const float side_a = static_cast<float>(uni(80, 180));
+      obj.mesh = sim::make_box(side_a, side_b, side_c);
+    } else {
+      const float second = static_cast<float>(uni(150, 250));
+      const float first = static_cast<float>(uni(50, 100));
+      obj.mesh = sim::make_cylinder(first, second);
+    }
+    const cv::Vec3d obj_t{uni(-60, 60), uni(40, 160), uni(850, 1050)};  // braces: left to right
+    const cv::Vec3d obj_r{uni(-0.6, 0.6), uni(-0.6, 0.6), uni(-0.6, 0.6)};
+    obj.world_from_object = RigidTransform::from_rodrigues(obj_r, obj_t);
     const float b = static_cast<float>(uni(0.4, 0.95));
     obj.albedo = {b, b * static_cast<float>(uni(0.85, 1.0)), b * static_cast<float>(uni(0.85, 1.0))};
     sw.scene.objects.push_back(obj);

@@ -56,7 +56,10 @@ Synthetic observe(const RigCalibration& rig, const BoardSpec& board, double nois
     const RigidTransform& cam_from_board = poses[k];
     for (const cv::Point3f& p : board.corner_points()) {
       const cv::Point2d px = project(rig.camera, cam_from_board.apply(cv::Point3d(p.x, p.y, p.z)));
-      obs.corners.emplace_back(static_cast<float>(px.x + noise(rng)), static_cast<float>(px.y + noise(rng)));
+      // y drawn first: the order GCC evaluated the arguments of the former one-line call in
+      // (argument order is unspecified, and clang's differs; the noise must not).
+      const double noise_y = noise(rng), noise_x = noise(rng);
+      obs.corners.emplace_back(static_cast<float>(px.x + noise_x), static_cast<float>(px.y + noise_y));
     }
     // Grid nodes: projector pixels every 29 px (the cropped pattern's spacing), cast onto the board
     // plane, seen by the camera.
