@@ -70,9 +70,9 @@ TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
 }
 
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh
-// get the depth of a local plane of scanned nodes. Measured against the renderer's depth: 44
-// extended points, median 0.009 %, max 0.21 % of depth (mesh points: median 0.033 %, max 0.24 %).
-// Without the flatness and gap checks (gap 2 spacings) some cross the head's silhouette (25 %).
+// get the depth of a local plane of scanned nodes. Measured against the renderer's depth (decoder
+// fc3e9bd): 37 extended points, median 0.009 %, max 0.040 % of depth (mesh points: median 0.036 %,
+// max 0.30 %). With a gap of 1.5-2 spacings some cross the head's silhouette (22-25 % off).
 TEST(SurfaceMap, PlaneExtensionOfTheScannedHeadSceneIsAccurate) {
   const auto session = tracking_testing::make_scanned_session(world(), {}, tracking_testing::MapSource::kScanner);
   SessionOptions off;
