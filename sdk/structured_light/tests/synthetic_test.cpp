@@ -71,9 +71,9 @@ TEST(SyntheticTest, SweepScenesPooled) {
   }
   std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
   ASSERT_GT(visible, 2000);
-  // Measured 2241 of 2336 (95.9%) with GCC 12 Release and 2089 of 2235 (93.5%) with clang 14
-  // ASan+UBSan, whose rendered sweep frames differ (other visible counts).
-  EXPECT_GE(found, 0.93 * visible);
+  // Measured 2241 of 2336 (95.9%) with GCC 12 Release and with clang 14 ASan+UBSan alike, now that
+  // the sweep draws its random numbers in a fixed order (they rendered other scenes before).
+  EXPECT_GE(found, 0.955 * visible);
   EXPECT_GE(correct, 0.995 * decoded);
 }
 
