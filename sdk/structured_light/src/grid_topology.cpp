@@ -67,23 +67,9 @@ cv::Point2d refine(const StripeCurve& v, const StripeCurve& h, cv::Point2d p, do
 // stripe that was not detected, so it is not a link.
 void link_along(std::vector<std::pair<double, int>>& ordered, const std::vector<Crossing>& crossings, bool link_vertical,
                 double max_ratio, std::map<std::pair<int, int>, int>& votes) {
-  std::sort(ordered.begin(), ordered.end());
-  const size_t n = ordered.size();
-  if (n < 2) return;
-  std::vector<double> gaps(n - 1);
-  for (size_t k = 0; k + 1 < n; ++k)
-    gaps[k] = cv::norm(crossings[ordered[k + 1].second].pos - crossings[ordered[k].second].pos);
-  for (size_t k = 0; k + 1 < n; ++k) {
-    std::vector<double> near;
-    for (int dk = -2; dk <= 2; ++dk) {
-      const long idx = static_cast<long>(k) + dk;
-      if (dk != 0 && idx >= 0 && idx < static_cast<long>(gaps.size())) near.push_back(gaps[idx]);
-    }
-    if (!near.empty()) {
-      std::sort(near.begin(), near.end());
-      const double ref = near[near.size() / 2];
-      if (gaps[k] > max_ratio * ref || gaps[k] * max_ratio < ref) continue;
-    }
+  const std::vector<bool> regular = regular_steps_along_curve(ordered, crossings, max_ratio);
+  for (size_t k = 0; k < regular.size(); ++k) {
+    if (!regular[k]) continue;
     const Crossing& p = crossings[ordered[k].second];
     const Crossing& q = crossings[ordered[k + 1].second];
     const int a = link_vertical ? p.v : p.h;
@@ -94,6 +80,31 @@ void link_along(std::vector<std::pair<double, int>>& ordered, const std::vector<
 }
 
 }  // namespace
+
+std::vector<bool> regular_steps_along_curve(std::vector<std::pair<double, int>>& ordered,
+                                            const std::vector<Crossing>& crossings, double max_ratio) {
+  std::sort(ordered.begin(), ordered.end());
+  const size_t n = ordered.size();
+  if (n < 2) return {};
+  std::vector<double> gaps(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k)
+    gaps[k] = cv::norm(crossings[ordered[k + 1].second].pos - crossings[ordered[k].second].pos);
+  std::vector<bool> regular(n - 1, true);
+  std::vector<double> near;
+  for (size_t k = 0; k + 1 < n; ++k) {
+    near.clear();
+    for (int dk = -2; dk <= 2; ++dk) {
+      const long idx = static_cast<long>(k) + dk;
+      if (dk != 0 && idx >= 0 && idx < static_cast<long>(gaps.size())) near.push_back(gaps[idx]);
+    }
+    if (!near.empty()) {
+      std::sort(near.begin(), near.end());
+      const double ref = near[near.size() / 2];
+      regular[k] = !(gaps[k] > max_ratio * ref || gaps[k] * max_ratio < ref);
+    }
+  }
+  return regular;
+}
 
 GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std::vector<StripeCurve>& horizontal,
                             cv::Size frame_size, double fit_radius, double max_spacing_ratio) {

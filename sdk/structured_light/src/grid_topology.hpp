@@ -4,6 +4,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <utility>
 #include <vector>
 
 #include "stripe_detection.hpp"
@@ -29,6 +30,13 @@ struct GridTopology {
   std::vector<CurveLink> vertical_links;
   std::vector<CurveLink> horizontal_links;
 };
+
+// Sorts `ordered` (position along one curve, crossing index) and says, for each step k between
+// ordered[k] and ordered[k + 1], whether it is regular: within `max_ratio` of the median of the
+// curve's up to four steps nearby. A much longer step skips an undetected stripe; a much shorter
+// one joins two crossings of one node through overlapping curve pieces. Neither is a grid link.
+std::vector<bool> regular_steps_along_curve(std::vector<std::pair<double, int>>& ordered,
+                                            const std::vector<Crossing>& crossings, double max_ratio);
 
 // `vertical` in frame coordinates (along = y), `horizontal` in transposed coordinates (along = x).
 GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std::vector<StripeCurve>& horizontal,

@@ -16,24 +16,9 @@ struct Neighbours {
 
 void link_curve(std::vector<std::pair<double, int>>& ordered, const std::vector<Crossing>& crossings, double max_ratio,
                 std::vector<Neighbours>& nb, bool along_horizontal) {
-  std::sort(ordered.begin(), ordered.end());
-  const size_t n = ordered.size();
-  if (n < 2) return;
-  std::vector<double> gaps(n - 1);
-  for (size_t k = 0; k + 1 < n; ++k)
-    gaps[k] = cv::norm(crossings[ordered[k + 1].second].pos - crossings[ordered[k].second].pos);
-  std::vector<double> near;
-  for (size_t k = 0; k + 1 < n; ++k) {
-    near.clear();
-    for (int dk = -2; dk <= 2; ++dk) {
-      const long idx = static_cast<long>(k) + dk;
-      if (dk != 0 && idx >= 0 && idx < static_cast<long>(gaps.size())) near.push_back(gaps[idx]);
-    }
-    if (!near.empty()) {
-      std::sort(near.begin(), near.end());
-      const double ref = near[near.size() / 2];
-      if (gaps[k] > max_ratio * ref || gaps[k] * max_ratio < ref) continue;
-    }
+  const std::vector<bool> regular = regular_steps_along_curve(ordered, crossings, max_ratio);
+  for (size_t k = 0; k < regular.size(); ++k) {
+    if (!regular[k]) continue;
     const int a = ordered[k].second, b = ordered[k + 1].second;
     if (along_horizontal) nb[a].east = b, nb[b].west = a;
     else nb[a].south = b, nb[b].north = a;
