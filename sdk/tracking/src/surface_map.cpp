@@ -66,16 +66,23 @@ bool interpolate_depth(const cv::Mat& depth, const cv::Point2f& pixel, double* z
 
 namespace {
 
-// True when the depth inside a square around the keypoint is on the surface everywhere and varies
-// by less than the allowed step: the blob lies on one smooth piece of surface.
-bool depth_is_continuous(const cv::Mat& depth, const cv::KeyPoint& kp, double z, const SurfaceMapOptions& o) {
+// The square of depth pixels a keypoint's blob covers; false at the image border, where the
+// square is cut and gives no full support.
+bool keypoint_depth_window(const cv::Mat& depth, const cv::KeyPoint& kp, const SurfaceMapOptions& o, cv::Rect* window) {
   // Large blobs span more surface; widen the window with the scale, but not without bound (a
   // 100-px blob on a curved bust would never pass a flatness test, and need not).
   const int r = std::min(2 * o.discontinuity_radius_px,
                          std::max(o.discontinuity_radius_px, static_cast<int>(kp.size / 6.0f)));
   const int cx = cvRound(kp.pt.x), cy = cvRound(kp.pt.y);
-  const cv::Rect window = cv::Rect(cx - r, cy - r, 2 * r + 1, 2 * r + 1) & cv::Rect(0, 0, depth.cols, depth.rows);
-  if (window.area() < (2 * r + 1) * (2 * r + 1)) return false;  // at the image border: no full support
+  *window = cv::Rect(cx - r, cy - r, 2 * r + 1, 2 * r + 1) & cv::Rect(0, 0, depth.cols, depth.rows);
+  return window->area() == (2 * r + 1) * (2 * r + 1);
+}
+
+// True when the depth inside a square around the keypoint is on the surface everywhere and varies
+// by less than the allowed step: the blob lies on one smooth piece of surface.
+bool depth_is_continuous(const cv::Mat& depth, const cv::KeyPoint& kp, double z, const SurfaceMapOptions& o) {
+  cv::Rect window;
+  if (!keypoint_depth_window(depth, kp, o, &window)) return false;
   double lo, hi;
   cv::minMaxLoc(depth(window), &lo, &hi);
   if (!(lo > 0)) return false;
@@ -167,11 +174,8 @@ bool plane_extension_depth(const NodeCloud& cloud, const CameraIntrinsics& camer
 // For an extended keypoint: the mesh depth inside its window, where there is some, must agree with
 // the plane's (a keypoint beside an occluding edge of the mesh belongs to the other side).
 bool extension_agrees_with_mesh(const cv::Mat& depth, const cv::KeyPoint& kp, double z, const SurfaceMapOptions& o) {
-  const int r = std::min(2 * o.discontinuity_radius_px,
-                         std::max(o.discontinuity_radius_px, static_cast<int>(kp.size / 6.0f)));
-  const int cx = cvRound(kp.pt.x), cy = cvRound(kp.pt.y);
-  const cv::Rect window = cv::Rect(cx - r, cy - r, 2 * r + 1, 2 * r + 1) & cv::Rect(0, 0, depth.cols, depth.rows);
-  if (window.area() < (2 * r + 1) * (2 * r + 1)) return false;
+  cv::Rect window;
+  if (!keypoint_depth_window(depth, kp, o, &window)) return false;
   for (int y = window.y; y < window.y + window.height; ++y) {
     for (int x = window.x; x < window.x + window.width; ++x) {
       const float d = depth.at<float>(y, x);
