@@ -2,6 +2,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "gridlight/core/error.hpp"
@@ -60,9 +61,14 @@ const char* to_string(SequenceKind kind) {
   return "?";
 }
 
-SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling) : target_(0, 0, 950) {
+SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling) {
   rig_ = sim::default_rig().rig;
   const sim::LoadedScene scene = sim::parse_scene(sim::textured_head_scene_text(), "tracking head scene", data_dir);
+  // The sequences orbit the head wherever the preset places it.
+  const auto head = std::find_if(scene.scene.objects.begin(), scene.scene.objects.end(),
+                                 [](const sim::SceneObject& o) { return o.name == "head"; });
+  if (head == scene.scene.objects.end()) throw InvalidArgument("tracking head scene: no object named head");
+  target_ = head->world_from_object.t;
   const sim::LoadedScene occluder = sim::parse_scene(kOccluderText, "tracking occluder", data_dir);
   scene_ = std::make_unique<sim::VirtualRig>(rig_, scene.scene, render_options(supersampling));
   occluded_ = std::make_unique<sim::VirtualRig>(rig_, occluder.scene, render_options(supersampling));
