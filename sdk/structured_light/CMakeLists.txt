@@ -54,7 +54,7 @@ if(TARGET gridlight_sim)
   gridlight_set_warnings(gridlight_sl_synthetic)
   # Developer attribution of missed/mislabelled synthetic nodes to decoder stages (private headers).
   add_executable(gridlight_sl_diagnose tools/sl_diagnose.cpp)
-  target_link_libraries(gridlight_sl_diagnose PRIVATE gridlight_structured_light gridlight_sim)
+  target_link_libraries(gridlight_sl_diagnose PRIVATE gridlight_structured_light gridlight_sim opencv_imgcodecs)
   target_include_directories(gridlight_sl_diagnose PRIVATE src)
   target_compile_definitions(gridlight_sl_diagnose PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
   gridlight_set_warnings(gridlight_sl_diagnose)

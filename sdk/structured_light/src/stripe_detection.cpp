@@ -62,6 +62,32 @@ cv::Mat local_maximum(const cv::Mat& image, int block) {
   return full;
 }
 
+// Least-squares line across = across0 + slope * (along - along0) through the first or last `n`
+// samples of a curve (at least 5).
+struct EndLine {
+  float along0 = 0, across0 = 0, slope = 0;
+  float at(float along) const { return across0 + slope * (along - along0); }
+};
+bool fit_end(const StripeCurve& c, bool front, int n, EndLine& line) {
+  const int size = static_cast<int>(c.samples.size());
+  if (size < 5) return false;
+  const int m = std::min(n, size);
+  const int first = front ? 0 : size - m;
+  const double t0 = c.samples[first].along;
+  double st = 0, sx = 0, stt = 0, stx = 0;
+  for (int k = first; k < first + m; ++k) {
+    const double t = c.samples[k].along - t0, x = c.samples[k].across;
+    st += t, sx += x, stt += t * t, stx += t * x;
+  }
+  const double det = m * stt - st * st;
+  if (det <= 1e-9) return false;
+  const double b = (m * stx - st * sx) / det;
+  line.along0 = static_cast<float>(t0);
+  line.across0 = static_cast<float>((sx - b * st) / m);
+  line.slope = static_cast<float>(b);
+  return true;
+}
+
 }  // namespace
 
 bool StripeCurve::across_at(float along, float extend, float& across) const {
@@ -304,7 +330,15 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       if (cb.samples.back().along <= end) continue;
       float predicted;
       if (!ca.across_at(start.along, std::max(0.0f, gap) + 1.0f, predicted)) continue;
-      const float err = std::abs(predicted - start.across) - 0.05f * std::max(0.0f, gap);
+      float err = std::abs(predicted - start.across) - 0.05f * std::max(0.0f, gap);
+      EndLine la, lb;
+      if (gap > 0.0f && fit_end(ca, false, params.join_fit_samples, la) && fit_end(cb, true, params.join_fit_samples, lb) &&
+          std::abs(la.slope - lb.slope) < params.join_fit_max_slope_diff) {
+        const float fit_err =
+            std::max(std::abs(la.at(start.along) - start.across), std::abs(lb.at(end) - ca.samples.back().across)) -
+            0.05f * gap;
+        if (fit_err <= params.join_fit_tolerance) err = std::min(err, fit_err);
+      }
       if (err < best_err) best_err = err, best = a;
     }
     if (best < 0) continue;

@@ -53,6 +53,13 @@ struct StripeDetectionParams {
   // derivative alone also fires on the bright side of every step edge (printed squares, object
   // outlines); the two-sided test removes those.
   double symmetry = 1.0;
+  // Fragments are also joined when lines fitted to the last / first `join_fit_samples` of each
+  // meet within `join_fit_tolerance` px (both ways) with slopes within `join_fit_max_slope_diff`:
+  // on a steeply slanted stripe the slope of the last few samples is too noisy to bridge the
+  // gap a crossing leaves, and the fragments between crossings stayed apart (sweep 13's box top).
+  int join_fit_samples = 10;
+  double join_fit_tolerance = 1.0;
+  double join_fit_max_slope_diff = 0.05;
 };
 
 // Ridge images for both families from a BGR frame: vertical stripes use d2/dx2 and horizontal

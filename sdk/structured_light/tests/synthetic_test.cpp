@@ -71,9 +71,10 @@ TEST(SyntheticTest, SweepScenesPooled) {
   }
   std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
   ASSERT_GT(visible, 2000);
-  // Measured 2241 of 2336 (95.9%) with GCC 12 Release and with clang 14 ASan+UBSan alike, now that
-  // the sweep draws its random numbers in a fixed order (they rendered other scenes before).
-  EXPECT_GE(found, 0.955 * visible);
+  // Measured 2244 of 2336 (96.1%; 2241 before the fitted-end fragment joins) with GCC 12 Release;
+  // clang 14 ASan+UBSan renders the same scenes now that the sweep draws its random numbers in a
+  // fixed order (they rendered other scenes before).
+  EXPECT_GE(found, 0.957 * visible);
   EXPECT_GE(correct, 0.995 * decoded);
 }
 
@@ -99,11 +100,12 @@ TEST(SyntheticTest, TexturedHeadScene) {
   std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
               s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
   ASSERT_GT(s.visible, 250);
-  // Measured: 231 decoded, 231 correct, 229 of 284 visible found (81%), 66 on the head itself.
-  EXPECT_GE(s.decoded, 220);
+  // Measured: 239 decoded, 239 correct, 237 of 284 visible found (83.5%), 66 on the head itself
+  // (231 decoded, 229 found before the fitted-end fragment joins).
+  EXPECT_GE(s.decoded, 230);
   EXPECT_GE(on_head, 60);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
-  EXPECT_GE(s.visible_decoded, 0.78 * s.visible);
+  EXPECT_GE(s.visible_decoded, 0.81 * s.visible);
   EXPECT_LE(s.median_error_mm, 0.5);
 }
 

@@ -5,11 +5,16 @@
 // a depth edge or the frame border).
 //
 //   gridlight_sl_diagnose [SWEEP_SCENES (default 20)] [DATA_DIR] [-v]
+//
+// With GRIDLIGHT_SL_DUMP=DIR set, each rendered frame is written to DIR/frameK.png (K = 0 the
+// default scene, 1 the head, 2 + n sweep scene n), to look at with gridlight_sl_inspect.
 
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <cstdlib>
 #include <map>
+#include <opencv2/imgcodecs.hpp>
 
 #include "decode_trace.hpp"
 #include "gridlight/sim/scene_file.hpp"
@@ -69,6 +74,8 @@ int main(int argc, char** argv) {
     const sim::VirtualRig vr(rig.rig, sw.scene, sw.options);
     const sim::RenderedFrame frame = vr.render(image, {}, si < 2 ? 0 : si - 2);
     const sim::GroundTruth& t = frame.truth;
+    if (const char* dump = std::getenv("GRIDLIGHT_SL_DUMP"))
+      cv::imwrite(std::string(dump) + "/frame" + std::to_string(si) + ".png", frame.image);
     detail::DecodeTrace trace;
     const ScanResult decoded = detail::decode_traced(scanner.decoder(), frame.image, {}, &trace);
     const ScanResult r = scanner.scan(frame.image);

@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   const PatternDescriptor pattern = argc >= 5 ? make_pattern({std::atoi(argv[3]), std::atoi(argv[4])})
                                               : make_pattern({800, 600}, cropped_canvas_size({800, 600}));
   RidgeImages v, h;
-  compute_ridges(frame, {}, 1.0, v, h);
+  // Both scales, as the decoder uses them with a rig.
+  compute_ridges(frame, {}, 1.0, v, h, 2.0, 1.8);
   StripeDetectionParams sp;
   int nv = 0, nh = 0;
   auto vc = detect_stripes(v, sp, &nv);
