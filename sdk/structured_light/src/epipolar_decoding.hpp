@@ -13,7 +13,10 @@ namespace gridlight::detail {
 
 struct EpipolarDecodingParams {
   double max_epipolar_px = 2.0;    // a crossing supports an offset when its node lies this close
-  int min_votes = 3;               // crossings that must support the chosen offset
+  // Crossings that must support the chosen offset (3 before: a set of one or two short stripes
+  // crossing two decoded ones stayed undecoded; the sweep went 94.9 -> 95.1% found, the same
+  // wrong labels, the colours and the twice-the-runner-up rule still apply).
+  int min_votes = 2;
   double min_vote_share = 0.6;     // ... of the set's crossings with a decoded partner
   double max_current_share = 0.3;  // a decoded set is re-decoded only when its offset has less
   double min_colour_agreement = 0.5;  // the set's own colours must mostly agree at the new offset

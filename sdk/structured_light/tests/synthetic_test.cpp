@@ -100,8 +100,8 @@ TEST(SyntheticTest, TexturedHeadScene) {
   std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
               s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
   ASSERT_GT(s.visible, 250);
-  // Measured: 239 decoded, 239 correct, 237 of 284 visible found (83.5%), 66 on the head itself
-  // (231 decoded, 229 found before the fitted-end fragment joins).
+  // Measured: 238 decoded, 238 correct, 236 of 284 visible found (83.1%), 65 on the head itself
+  // (231 decoded, 229 found before the fitted-end fragment joins and the 2-vote epipolar decoding).
   EXPECT_GE(s.decoded, 230);
   EXPECT_GE(on_head, 60);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
