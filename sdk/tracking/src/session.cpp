@@ -24,6 +24,7 @@ void SessionOptions::check() const {
   scan.check();
   map.check();
   tracker.check();
+  smoothing.check();
   map_features.check();
   frame_features.check();
   if (map_features.extended != frame_features.extended || map_features.upright != frame_features.upright) {
@@ -49,6 +50,7 @@ Session::Session(RigCalibration rig, SessionOptions options, ScanFunction scan_f
     : rig_(std::move(rig)), options_(std::move(options)), scan_function_(std::move(scan_function)) {
   rig_.check();
   options_.check();
+  smoother_ = PoseSmoother(options_.smoothing);
 }
 
 Session::Session(RigCalibration rig, SessionOptions options)
@@ -86,18 +88,33 @@ void Session::set_map(SurfaceMap map) {
                           std::to_string(options_.map.min_points));
   }
   // Build the new tracker first: a map the tracker refuses leaves the old one in place.
+  cv::Vec3d centroid(0, 0, 0);
+  for (const cv::Point3f& p : map.points) centroid += cv::Vec3d(p.x, p.y, p.z);
+  centroid *= 1.0 / static_cast<double>(map.points.size());
   auto tracker = std::make_unique<Tracker>(std::move(map), Surf::create(options_.frame_features), options_.tracker);
   tracker_ = std::move(tracker);
+  map_centroid_ = centroid;
+  smoother_.reset();
   map_stats_ = {};
 }
 
 FrameResult Session::track(const cv::Mat& frame) {
   if (!tracker_) throw InvalidState("Session::track: no map yet: call scan() (or set_map()) first");
-  return tracker_->track(frame);
+  FrameResult r = tracker_->track(frame);
+  if (!options_.smoothing.enabled) return r;
+  if (!r.cam_from_world) {
+    smoother_.reset();
+    return r;
+  }
+  const double distance = cv::norm(r.cam_from_world->target_origin_in_source() - map_centroid_);
+  // A camera at the map's centroid has no scale to put the position sigma on: pass it through.
+  if (distance > 0.0) r.cam_from_world = smoother_.update(*r.cam_from_world, r.sigma, distance);
+  return r;
 }
 
 void Session::reset() {
   if (tracker_) tracker_->reset();
+  smoother_.reset();
 }
 
 const SurfaceMap& Session::map() const {

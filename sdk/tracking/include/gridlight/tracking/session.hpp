@@ -29,6 +29,7 @@
 #include "gridlight/structured_light/pattern.hpp"
 #include "gridlight/structured_light/scan_result.hpp"
 #include "gridlight/structured_light/scanner.hpp"
+#include "gridlight/tracking/pose_smoother.hpp"
 #include "gridlight/tracking/surface_map.hpp"
 #include "gridlight/tracking/tracker.hpp"
 
@@ -38,6 +39,8 @@ struct SessionOptions {
   ScanOptions scan;  // the structured-light scanner's (decoder and reconstruction)
   SurfaceMapOptions map;
   TrackerOptions tracker;
+  // Optional smoothing of the reported pose (off by default): at most one frame of lag.
+  PoseSmoothingOptions smoothing;
   // Detector settings for the reference frame (the map) and for every tracked frame. They must
   // describe alike; only the thresholds and the caps may differ.
   SurfOptions map_features = default_map_features();
@@ -87,6 +90,8 @@ class Session {
   ScanFunction scan_function_;
   SurfaceMapStats map_stats_;
   std::unique_ptr<Tracker> tracker_;
+  PoseSmoother smoother_;
+  cv::Vec3d map_centroid_ = {0, 0, 0};  // the smoother's scene distance is measured to it
 };
 
 }  // namespace gridlight
