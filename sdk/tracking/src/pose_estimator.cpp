@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <unordered_map>
 
@@ -39,6 +40,9 @@ void PoseEstimatorOptions::check() const {
   if (!(guided_radius_px > 0)) throw InvalidArgument("pose: guided_radius_px must be > 0");
   if (!(guided_ratio > 0 && guided_ratio <= 1)) throw InvalidArgument("pose: guided_ratio must be in (0, 1]");
   if (!(guided_distance_factor > 0)) throw InvalidArgument("pose: guided_distance_factor must be > 0");
+  if (!(rival_sigmas >= 0)) throw InvalidArgument("pose: rival_sigmas must be >= 0");
+  if (!(evidence_radius_px > 0)) throw InvalidArgument("pose: evidence_radius_px must be > 0");
+  if (rival_k < 1 || rival_k > 64) throw InvalidArgument("pose: rival_k must be in [1, 64]");
 }
 
 namespace {
@@ -278,7 +282,8 @@ PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptio
 
 std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::KeyPoint>& keypoints,
                                                        const cv::Mat& descriptors,
-                                                       std::vector<Match>* candidates) const {
+                                                       std::vector<Match>* candidates,
+                                                       std::vector<Match>* rival_candidates) const {
   std::vector<Match> out;
   const std::size_t buckets = partitions_.size();
   std::vector<std::vector<int>> query_rows(buckets);
@@ -286,7 +291,8 @@ std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::Key
     query_rows[buckets == 2 ? sign_bucket(keypoints[i]) : 0].push_back(static_cast<int>(i));
   }
   // Enough neighbours to skip a co-located second one and to give the candidates.
-  const int k = std::max({2, options_.colocated_px > 0 ? 3 : 2, candidates ? options_.candidate_k : 0});
+  const int ratio_k = std::max({2, options_.colocated_px > 0 ? 3 : 2, candidates ? options_.candidate_k : 0});
+  const int k = std::max(ratio_k, rival_candidates ? options_.rival_k : 0);
   const double colocated2 = options_.colocated_px * options_.colocated_px;
   for (std::size_t p = 0; p < buckets; ++p) {
     const Partition& part = partitions_[p];
@@ -314,14 +320,21 @@ std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::Key
           candidates->push_back({frame, part.map_index[m[c].trainIdx], m[c].distance});
         }
       }
+      if (rival_candidates) {
+        for (std::size_t c = 0; c < m.size() && static_cast<int>(c) < options_.rival_k; ++c) {
+          rival_candidates->push_back({frame, part.map_index[m[c].trainIdx], m[c].distance});
+        }
+      }
       const cv::Point2f& first = map_->keypoints[part.map_index[m[0].trainIdx]].pt;
+      // The ratio test looks no further than without the rivals' neighbours (same matches).
+      const std::size_t looked = std::min(m.size(), static_cast<std::size_t>(ratio_k));
       std::size_t rival = 1;
-      while (rival < m.size() && colocated2 > 0) {
+      while (rival < looked && colocated2 > 0) {
         const cv::Point2f d = map_->keypoints[part.map_index[m[rival].trainIdx]].pt - first;
         if (d.x * d.x + d.y * d.y > colocated2) break;
         ++rival;
       }
-      if (rival >= m.size() || !(m[0].distance < options_.ratio * m[rival].distance)) continue;
+      if (rival >= looked || !(m[0].distance < options_.ratio * m[rival].distance)) continue;
       out.push_back({frame, part.map_index[m[0].trainIdx], m[0].distance});
     }
   }
@@ -401,6 +414,204 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<
   return unique;
 }
 
+PoseEstimator::Evidence PoseEstimator::evidence(const std::vector<cv::KeyPoint>& keypoints,
+                                                const RigidTransform& cam_from_world,
+                                                std::vector<uchar>* explained) const {
+  const SurfaceMap& map = *map_;
+  std::vector<cv::Point2f> projected;
+  cv::projectPoints(map.points, cam_from_world.rodrigues(), cam_from_world.t, K_of(map.camera),
+                    map.camera.distortion_mat(), projected);
+  const double r = options_.evidence_radius_px, r2 = r * r;
+  const cv::Size image = map.camera.image_size;
+  const int gw = static_cast<int>(image.width / r) + 1, gh = static_cast<int>(image.height / r) + 1;
+  std::vector<std::vector<int>> cells(static_cast<std::size_t>(gw) * gh);
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    const int cx = static_cast<int>(keypoints[i].pt.x / r), cy = static_cast<int>(keypoints[i].pt.y / r);
+    if (cx >= 0 && cy >= 0 && cx < gw && cy < gh) cells[cy * gw + cx].push_back(static_cast<int>(i));
+  }
+  Evidence out;
+  if (explained) explained->assign(projected.size(), 0);
+  for (std::size_t j = 0; j < projected.size(); ++j) {
+    const cv::Vec3d pc = cam_from_world.apply(cv::Vec3d(map.points[j].x, map.points[j].y, map.points[j].z));
+    const cv::Point2f& p = projected[j];
+    // Only where a keypoint could have been detected: the detector skips a border about as wide.
+    if (!(pc[2] > 0) || p.x < r || p.y < r || p.x >= image.width - r || p.y >= image.height - r) continue;
+    ++out.in_view;
+    if (explained) (*explained)[j] = 1;
+    const int cx = static_cast<int>(p.x / r), cy = static_cast<int>(p.y / r);
+    bool found = false;
+    for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1) && !found; ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1) && !found; ++x) {
+        for (int i : cells[y * gw + x]) {
+          const cv::KeyPoint& kp = keypoints[i];
+          const double dx = kp.pt.x - p.x, dy = kp.pt.y - p.y;
+          if (dx * dx + dy * dy > r2) continue;
+          if (options_.laplacian_sign_culling && sign_bucket(kp) != sign_bucket(map.keypoints[j])) continue;
+          found = true;
+          break;
+        }
+      }
+    }
+    out.explained += found;
+    if (explained && found) (*explained)[j] = 2;
+  }
+  return out;
+}
+
+std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<cv::KeyPoint>& keypoints,
+                                                              const cv::Mat& descriptors,
+                                                              const std::vector<Match>& candidates,
+                                                              const RigidTransform& winner,
+                                                              const std::vector<cv::Point3f>& inlier_points,
+                                                              float max_distance,
+                                                              const std::vector<uchar>& winner_flags,
+                                                              PoseTrace* trace) const {
+  const SurfaceMap& map = *map_;
+  if (inlier_points.size() < 4 || candidates.empty()) return std::nullopt;
+  std::vector<int> all(inlier_points.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = static_cast<int>(k);
+  const double thickness = options_.planar_thickness_fraction > 0 ? options_.planar_thickness_fraction : 0.15;
+  if (!nearly_planar(inlier_points, all, thickness)) return std::nullopt;
+  // The inliers' plane (world frame): centroid and normal, and an in-plane basis.
+  cv::Mat data(static_cast<int>(inlier_points.size()), 3, CV_64F);
+  for (int k = 0; k < data.rows; ++k) {
+    data.at<double>(k, 0) = inlier_points[k].x, data.at<double>(k, 1) = inlier_points[k].y;
+    data.at<double>(k, 2) = inlier_points[k].z;
+  }
+  cv::PCA pca(data, cv::noArray(), cv::PCA::DATA_AS_ROW);
+  const cv::Vec3d c(pca.mean.at<double>(0), pca.mean.at<double>(1), pca.mean.at<double>(2));
+  const cv::Vec3d e1(pca.eigenvectors.at<double>(0, 0), pca.eigenvectors.at<double>(0, 1), pca.eigenvectors.at<double>(0, 2));
+  const cv::Vec3d n = cv::normalize(cv::Vec3d(pca.eigenvectors.at<double>(2, 0), pca.eigenvectors.at<double>(2, 1),
+                                              pca.eigenvectors.at<double>(2, 2)));
+  const cv::Vec3d u = cv::normalize(e1 - n * n.dot(e1)), v = n.cross(u);
+  std::vector<double> depth;
+  for (const cv::Point3f& p : inlier_points) depth.push_back(winner.apply(cv::Vec3d(p.x, p.y, p.z))[2]);
+  std::nth_element(depth.begin(), depth.begin() + depth.size() / 2, depth.end());
+  // Vote bins of two inlier thresholds on the plane at the median depth: a right pair's shift
+  // differs from its rivals' by its keypoint error only.
+  const double bin = 2.0 * options_.ransac_threshold_px * depth[depth.size() / 2] / map.camera.fx;
+  if (!(bin > 0)) return std::nullopt;
+  // Every frame keypoint back-projected onto the plane under the winner: the winner and a
+  // symmetric alias put the plane in the same place, so these points serve every rival.
+  std::vector<cv::Point2f> pixels, normalized;
+  for (const cv::KeyPoint& kp : keypoints) pixels.push_back(kp.pt);
+  cv::undistortPoints(pixels, normalized, K_of(map.camera), map.camera.distortion_mat());
+  const RigidTransform world_from_cam = winner.inverse();
+  const cv::Vec3d centre = world_from_cam.t;
+  std::vector<cv::Vec2d> on_plane(keypoints.size());
+  std::vector<uchar> hits(keypoints.size(), 0);
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    const cv::Vec3d d = world_from_cam.R * cv::Vec3d(normalized[i].x, normalized[i].y, 1.0);
+    const double denom = n.dot(d);
+    if (std::abs(denom) < 0.26 * cv::norm(d)) continue;  // within 15 deg of grazing
+    const double s = n.dot(c - centre) / denom;
+    if (!(s > 0)) continue;
+    const cv::Vec3d b = centre + s * d - c;
+    on_plane[i] = {b.dot(u), b.dot(v)};
+    hits[i] = 1;
+  }
+  // Map points on the plane (within the vote bin), in plane coordinates.
+  std::vector<cv::Vec2d> map_plane(map.points.size());
+  std::vector<uchar> map_on(map.points.size(), 0);
+  for (std::size_t j = 0; j < map.points.size(); ++j) {
+    const cv::Vec3d x = cv::Vec3d(map.points[j].x, map.points[j].y, map.points[j].z) - c;
+    if (std::abs(x.dot(n)) > bin) continue;
+    map_plane[j] = {x.dot(u), x.dot(v)};
+    map_on[j] = 1;
+  }
+  std::optional<Rival> best;
+  for (int turn = 0; turn < 4; ++turn) {
+    const double angle = turn * CV_PI / 2;
+    const double ca = std::cos(angle), sa = std::sin(angle);
+    // The rival maps a plane point X to the winner's view of turn(X) + shift, turn about c: a frame
+    // keypoint at plane point B votes shift = turn^-1(B) - X for each of its candidate map points X.
+    std::unordered_map<std::uint64_t, std::vector<std::size_t>> votes;
+    auto key = [](long long a, long long b) {
+      return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
+    };
+    std::vector<cv::Vec2d> shift(candidates.size());
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      const Match& m = candidates[k];
+      if (!hits[m.frame] || !map_on[m.map]) continue;
+      const cv::Vec2d& b = on_plane[m.frame];
+      const cv::Vec2d back(ca * b[0] + sa * b[1], -sa * b[0] + ca * b[1]);
+      shift[k] = back - map_plane[m.map];
+      votes[key(static_cast<long long>(std::floor(shift[k][0] / bin)),
+                static_cast<long long>(std::floor(shift[k][1] / bin)))].push_back(k);
+    }
+    // The bin whose 3x3 neighbourhood holds the most distinct votes, the winner's own (turn 0,
+    // no shift) excepted.
+    long long best_x = 0, best_y = 0;
+    std::size_t best_count = 0;
+    for (const auto& entry : votes) {
+      const long long bx = static_cast<std::int32_t>(static_cast<std::uint32_t>(entry.first >> 32));
+      const long long by = static_cast<std::int32_t>(static_cast<std::uint32_t>(entry.first & 0xffffffffu));
+      if (turn == 0 && std::hypot(bx + 0.5, by + 0.5) < 3.0) continue;
+      std::size_t count = 0;
+      for (long long dy = -1; dy <= 1; ++dy)
+        for (long long dx = -1; dx <= 1; ++dx) {
+          auto it = votes.find(key(bx + dx, by + dy));
+          if (it != votes.end()) count += it->second.size();
+        }
+      if (count > best_count || (count == best_count && (bx < best_x || (bx == best_x && by < best_y)))) {
+        best_count = count, best_x = bx, best_y = by;
+      }
+    }
+    if (static_cast<int>(best_count) < options_.seed_inliers) continue;
+    std::vector<cv::Point3f> r_points;
+    std::vector<cv::Point2f> r_pixels;
+    cv::Vec2d mean_shift(0, 0);
+    for (long long dy = -1; dy <= 1; ++dy)
+      for (long long dx = -1; dx <= 1; ++dx) {
+        auto it = votes.find(key(best_x + dx, best_y + dy));
+        if (it == votes.end()) continue;
+        for (std::size_t k : it->second) {
+          r_points.push_back(map.points[candidates[k].map]);
+          r_pixels.push_back(keypoints[candidates[k].frame].pt);
+          mean_shift += shift[k];
+        }
+      }
+    mean_shift *= 1.0 / r_points.size();
+    // world -> world: X -> c + turn(X - c + shift), then the winner's camera.
+    const cv::Matx33d turn_R = rotation_from_rodrigues(n * angle);
+    const cv::Vec3d shift3 = mean_shift[0] * u + mean_shift[1] * v;
+    const RigidTransform motion{turn_R, c + turn_R * (shift3 - c)};
+    RefinedPose rival = refine_pose(r_points, r_pixels, map.camera, winner * motion, options_.ransac_threshold_px);
+    if (static_cast<int>(rival.inliers.size()) < options_.seed_inliers) continue;
+    const std::vector<Match> guided = guided_match(keypoints, descriptors, rival.cam_from_world, max_distance);
+    if (guided.size() >= 4) {
+      std::vector<cv::Point3f> g_points;
+      std::vector<cv::Point2f> g_pixels;
+      for (const Match& m : guided) {
+        g_points.push_back(map.points[m.map]);
+        g_pixels.push_back(keypoints[m.frame].pt);
+      }
+      RefinedPose g = refine_pose(g_points, g_pixels, map.camera, rival.cam_from_world, options_.ransac_threshold_px);
+      if (g.inliers.size() > rival.inliers.size()) rival = std::move(g);
+    }
+    // A rival that converged back onto the winner is the winner.
+    const double moved = cv::norm(rival.cam_from_world.inverse().t - centre);
+    if (rotation_angle_between(rival.cam_from_world.R, winner.R) < 1.0 * CV_PI / 180.0 && moved < bin) continue;
+    // Both poses are judged on the map points both put in view: a rival turned or shifted over a
+    // partial view brings map points into the image that the winner rightly leaves outside, and
+    // those land on the visible part of the pattern.
+    std::vector<uchar> flags;
+    const Evidence e = evidence(keypoints, rival.cam_from_world, &flags);
+    Rival candidate{rival.cam_from_world, e, turn * 90.0, 0, 0};
+    for (std::size_t j = 0; j < flags.size(); ++j) {
+      if (flags[j] == 0 || winner_flags[j] == 0) continue;
+      candidate.winner_only += winner_flags[j] == 2 && flags[j] != 2;
+      candidate.rival_only += flags[j] == 2 && winner_flags[j] != 2;
+    }
+    if (trace) {
+      trace->rival_tries.push_back({turn * 90.0, static_cast<int>(best_count), static_cast<int>(rival.inliers.size()),
+                                    e.explained, candidate.winner_only, candidate.rival_only, rival.cam_from_world});
+    }
+    if (!best || candidate.margin() < best->margin()) best = candidate;
+  }
+  return best;
+}
+
 std::vector<PoseEstimator::Match> PoseEstimator::candidate_support(const std::vector<cv::KeyPoint>& keypoints,
                                                                    const std::vector<Match>& candidates,
                                                                    const RigidTransform& cam_from_world) const {
@@ -445,10 +656,11 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
                           "was the map built by another detector?");
   }
   StageTimer timer;
-  std::vector<Match> candidates;
+  std::vector<Match> candidates, rival_candidates;
   const std::vector<Match> matches =
       keypoints.empty() ? std::vector<Match>{}
-                        : match(keypoints, descriptors, options_.candidate_k > 0 ? &candidates : nullptr);
+                        : match(keypoints, descriptors, options_.candidate_k > 0 ? &candidates : nullptr,
+                                options_.rival_sigmas > 0 ? &rival_candidates : nullptr);
   timer.lap(est.timings, "match");
   est.matches = static_cast<int>(matches.size());
   if (trace) {
@@ -545,11 +757,15 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     est.reason = TrackingReason::kTooFewMatches;
     return est;
   }
-  if (options_.guided_matching) {
+  // The descriptor cap of guided matching, the winner's and its rivals' (step 3d).
+  float max_distance = 0;
+  {
     std::vector<float> d;
     for (int i : refined.inliers) d.push_back(final_matches[i].distance);
     std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    const float max_distance = static_cast<float>(options_.guided_distance_factor) * d[d.size() / 2];
+    max_distance = static_cast<float>(options_.guided_distance_factor) * d[d.size() / 2];
+  }
+  if (options_.guided_matching) {
     std::vector<Match> guided = guided_match(keypoints, descriptors, refined.cam_from_world, max_distance);
     if (guided.size() >= 4) {
       std::vector<cv::Point3f> g_points;
@@ -579,6 +795,32 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   if (est.reason == TrackingReason::kNone) {
     est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera, options_);
+  }
+  if (est.reason == TrackingReason::kNone && options_.rival_sigmas > 0) {
+    std::vector<uchar> own_flags;
+    const Evidence own = evidence(keypoints, refined.cam_from_world, &own_flags);
+    est.evidence_in_view = own.in_view;
+    est.evidence_explained = own.explained;
+    std::vector<cv::Point3f> in_points;
+    for (int i : refined.inliers) in_points.push_back(points[i]);
+    const std::optional<Rival> rival =
+        best_rival(keypoints, descriptors, rival_candidates, refined.cam_from_world, in_points, max_distance,
+                   own_flags, trace);
+    est.rival_explained = rival ? rival->evidence.explained : 0;
+    est.rival_in_view = rival ? rival->evidence.in_view : 0;
+    if (rival) est.winner_only = rival->winner_only, est.rival_only = rival->rival_only;
+    if (trace) trace->passed = refined.cam_from_world;
+    if (trace && rival) {
+      trace->rival = rival->cam_from_world;
+      trace->rival_turn_deg = rival->turn_deg;
+    }
+    // A sign test on the map points where the two disagree: were both equally right, each such
+    // point would favour either with even odds. A rival leading by rival_sigmas standard
+    // deviations of that count is evidence against the winner. A rival that merely ties is not:
+    // on the rig-a board the half-turn rival of a right pose ties on most warps (the pattern is
+    // nearly symmetric), and there the descriptors that chose the winner decide.
+    if (rival && rival->margin() <= -options_.rival_sigmas) est.reason = TrackingReason::kAmbiguousPose;
+    timer.lap(est.timings, "rivals");
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.rms_px = refined.rms_px;

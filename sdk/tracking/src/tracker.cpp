@@ -136,6 +136,9 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.rms_px = est.rms_px;
   r.sigma = est.sigma;
   r.reason = est.reason;
+  r.evidence_in_view = est.evidence_in_view;
+  r.evidence_explained = est.evidence_explained;
+  r.rival_explained = est.rival_explained;
   if (est.cam_from_world) {
     r.cam_from_world = est.cam_from_world;
     r.source = PoseSource::kDetection;

@@ -69,6 +69,47 @@ TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
   EXPECT_LT(cv::norm(r.cam_from_world->t), 1.0);
 }
 
+// The checkerboard's quarter-turn alias (rig-a, scan view 01, track the white-light frame of view 02,
+// where the board turned 88.5 deg): without the rival test a pose 90 deg off stands on ~100 inliers
+// at 0.2 px; its quarter-turn rival, found by voting, puts far more map points onto frame
+// keypoints, so the pose is refused as ambiguous. Pair 08 -> 02 (98 deg) keeps its right pose:
+// its best rival (the half turn) explains clearly fewer.
+TEST(Session, RefusesTheCheckerboardsQuarterTurnAlias) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  cv::FileStorage fs(dir + "calibration.yml", cv::FileStorage::READ);
+  auto board_to_cam = [&](int view) {
+    cv::Mat r, t;
+    fs["camRvecs"][view - 1] >> r;
+    fs["camTvecs"][view - 1] >> t;
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    return RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3)));
+  };
+  auto track_pair = [&](int a, int b, double rival_sigmas) {
+    SessionOptions o;
+    o.tracker.independent = true;
+    o.tracker.pose.rival_sigmas = rival_sigmas;
+    Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
+    s.scan(cv::imread(dir + cv::format("colorGrid%02d.png", a)), cv::imread(dir + cv::format("lightGrid%02d.png", a)));
+    return s.track(cv::imread(dir + cv::format("lightGrid%02d.png", b)));
+  };
+  const RigidTransform truth_12 = board_to_cam(2) * board_to_cam(1).inverse();
+  const FrameResult unchecked = track_pair(1, 2, 0.0);
+  ASSERT_TRUE(unchecked.has_pose()) << to_string(unchecked.reason);
+  EXPECT_GT(rotation_error_deg(*unchecked.cam_from_world, truth_12), 45.0);
+  const FrameResult checked = track_pair(1, 2, SessionOptions{}.tracker.pose.rival_sigmas);
+  EXPECT_FALSE(checked.has_pose());
+  EXPECT_EQ(checked.reason, TrackingReason::kAmbiguousPose);
+  EXPECT_LT(checked.evidence_explained, checked.rival_explained);
+
+  const FrameResult right = track_pair(8, 2, SessionOptions{}.tracker.pose.rival_sigmas);
+  ASSERT_TRUE(right.has_pose()) << to_string(right.reason);
+  EXPECT_LT(rotation_error_deg(*right.cam_from_world, board_to_cam(2) * board_to_cam(8).inverse()), 1.0);
+  EXPECT_GT(right.evidence_explained, right.rival_explained);
+}
+
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh
 // get the depth of a local plane of scanned nodes. Measured against the renderer's depth (decoder
 // fc3e9bd): 37 extended points, median 0.009 %, max 0.040 % of depth (mesh points: median 0.036 %,
@@ -260,6 +301,15 @@ TEST(Session, OptionsAreChecked) {
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
   o = {};
   o.tracker.pose.max_position_sigma_percent = -1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.rival_sigmas = -1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.rival_k = 0;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.pose.evidence_radius_px = 0;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
 }
 

@@ -16,6 +16,11 @@
 //   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
 //                 Rotation mode prints, per view, how far the map points lie from the board
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
+//   --rival-sigmas Z  PoseEstimatorOptions::rival_sigmas (0: no rival search, the previous pipeline).
+//   --evidence 1|2  per frame that passes the verdict (pairs: all; rotation: gross, refused or with
+//                 a rival explaining half as much), the map points the pose and its best rival
+//                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
+//                 every rival tried.
 //   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
 //                 keypoint at their true projection, their descriptor rank, and how many right ones
 //                 the ratio test, RANSAC, refinement and the final (guided) inliers keep.
@@ -43,6 +48,8 @@ using namespace gridlight;
 namespace {
 
 bool g_diagnose = false;
+bool g_evidence = false, g_evidence_tries = false;
+double g_rival_sigmas = -1;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
 double g_refined_fraction = -1, g_planar_thickness = -1;
@@ -68,6 +75,7 @@ SessionOptions eval_options() {
   if (g_refined_fraction >= 0) o.tracker.pose.min_refined_fraction = g_refined_fraction;
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
   if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
+  if (g_rival_sigmas >= 0) o.tracker.pose.rival_sigmas = g_rival_sigmas;
   return o;
 }
 
@@ -292,6 +300,63 @@ void print_board_plane_error(int view, const SurfaceMap& map, const ScanResult& 
               q(ext, 0.5), q(ext, 0.95), q(ext, 1.0));
 }
 
+// Negative evidence of one frame (step 3d of the estimator): the pose that passed the verdict,
+// the map points it and its best rival explain, and the errors of both against the truth.
+struct EvidenceRow {
+  bool passed = false;   // a pose passed the verdict (posed without the rival test)
+  bool refused = false;  // ... and the rival test refused it
+  int in_view = 0, explained = 0, rival = -1, rival_in_view = 0, winner_only = 0, rival_only = 0;
+  double error_deg = 0, error_pct = 0, rival_deg = -1, rival_pct = -1, turn = 0;
+  double margin() const {
+    const int n = winner_only + rival_only;
+    return rival < 0 ? 1e9 : n == 0 ? 0.0 : (winner_only - rival_only) / std::sqrt(static_cast<double>(n));
+  }
+};
+
+EvidenceRow evidence_row(const SurfaceMap& map, cv::Feature2D& detector, const cv::Mat& frame,
+                         const RigidTransform& truth, double distance) {
+  const PoseEstimator estimator(map, detector.defaultNorm(), eval_options().tracker.pose);
+  cv::Mat grey;
+  cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+  std::vector<cv::KeyPoint> kps;
+  cv::Mat desc;
+  detector.detectAndCompute(grey, cv::noArray(), kps, desc);
+  PoseTrace t;
+  const PoseEstimate est = kps.size() >= 4 ? estimator.estimate(kps, desc, &t) : PoseEstimate{};
+  EvidenceRow row;
+  if (!t.passed) return row;
+  row.passed = true;
+  row.refused = !est.cam_from_world;
+  row.in_view = est.evidence_in_view, row.explained = est.evidence_explained, row.rival = est.rival_explained;
+  row.rival_in_view = est.rival_in_view;
+  row.winner_only = est.winner_only, row.rival_only = est.rival_only;
+  const Error e = pose_error(*t.passed, truth, distance);
+  row.error_deg = e.rotation_deg, row.error_pct = e.translation_percent;
+  if (g_evidence_tries) {
+    const PoseEstimator::Evidence te = estimator.evidence(kps, truth);
+    std::printf("      truth explains %d of %d in view\n", te.explained, te.in_view);
+    for (const auto& r : t.rival_tries) {
+      const Error x = pose_error(r.cam_from_world, truth, distance);
+      std::printf("      rival turn %3.0f: votes %d, inliers %d, explains %d (only the winner %d, only the rival %d); "
+                  "%.2f deg %.2f%%\n", r.turn_deg, r.votes, r.inliers, r.explained, r.winner_only, r.rival_only,
+                  x.rotation_deg, x.translation_percent);
+    }
+  }
+  if (t.rival) {
+    const Error r = pose_error(*t.rival, truth, distance);
+    row.rival_deg = r.rotation_deg, row.rival_pct = r.translation_percent, row.turn = t.rival_turn_deg;
+  }
+  return row;
+}
+
+void print_evidence(const char* label, const EvidenceRow& r) {
+  std::printf("    evidence %s: winner %.2f deg %.2f%%, explains %d of %d in view; rival (turn %.0f) %d of %d = %.2f of the "
+              "winner's, %.2f deg %.2f%%; only the winner %d, only the rival %d: margin %.2f%s\n", label, r.error_deg,
+              r.error_pct, r.explained, r.in_view, r.turn, r.rival, r.rival_in_view,
+              r.explained > 0 ? static_cast<double>(r.rival) / r.explained : 0.0, r.rival_deg, r.rival_pct, r.winner_only,
+              r.rival_only, r.rival >= 0 ? r.margin() : 0.0, r.refused ? "  -> refused" : "");
+}
+
 bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
                   const std::vector<int>& views, std::ofstream& csv) {
   std::printf("== pure rotation: %d warped frames per view (yaw, pitch in +-12 deg, any roll)\n", per_view);
@@ -301,6 +366,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   std::vector<std::pair<int, LossCounts>> diagnosis;
   const std::vector<RigidTransform> board_to_cam = board_poses();
   int all_half = 0, all_posed_half = 0, all_gross = 0;
+  std::vector<double> margins, rival_ms, rival_share;
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
@@ -330,12 +396,26 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
       const cv::Mat frame = rotate_view(white, rig.camera, R, &in_view);
       const FrameResult r = session.track(frame);
       const RigidTransform truth{R, {0, 0, 0}};
+      if (r.rival_explained >= 0) {
+        rival_ms.push_back(r.timings.get("rivals"));
+        rival_share.push_back(r.timings.get("rivals") / r.timings.total());
+      }
       ++reasons[to_string(r.has_pose() ? TrackingReason::kNone : r.reason)];
       Error e;
       if (r.has_pose()) {
         ++posed;
         e = pose_error(*r.cam_from_world, truth, distance);
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
+      }
+      if (g_evidence) {
+        const EvidenceRow row = evidence_row(session.map(), *detector, frame, truth, distance);
+        if (row.passed) {
+          const bool wrong = row.error_deg > 5 || row.error_pct > 5;
+          if (wrong || row.refused || row.margin() < 4 || g_evidence_tries) {
+            print_evidence(cv::format("view %02d warp %d%s", view, k, wrong ? " GROSS" : "").c_str(), row);
+          }
+          margins.push_back(row.margin());
+        }
       }
       if (in_view >= 0.5) {
         if (g_diagnose) diagnose_frame(session.map(), estimator, *detector, frame, truth, losses);
@@ -381,6 +461,16 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
                 "final ok/all  outcome\n");
     for (const auto& [view, c] : diagnosis) print_losses(view, c);
   }
+  if (g_evidence && !margins.empty()) {
+    std::sort(margins.begin(), margins.end());
+    auto q = [&](double f) { return margins[static_cast<std::size_t>(f * (margins.size() - 1))]; };
+    std::printf("winner's margin over its best rival (sigmas) over %zu poses that passed the verdict: min %.2f, p1 %.2f, "
+                "p5 %.2f, p10 %.2f, median %.2f\n", margins.size(), q(0), q(0.01), q(0.05), q(0.1), q(0.5));
+  }
+  if (!rival_ms.empty()) {
+    std::printf("rival search (step 3d) on %zu frames: median %.2f ms wall clock, median %.1f%% of the frame's total\n",
+                rival_ms.size(), median(rival_ms), 100.0 * median(rival_share));
+  }
   std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
               "median %.3f%%; gross (all views) %d\n", all_posed_half, all_half,
               all_half ? 100.0 * all_posed_half / all_half : 0.0, median(all_rot), median(all_trans), all_gross);
@@ -408,7 +498,13 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
       if (b == a) continue;
       ++pairs;
       const RigidTransform truth = board_to_cam[b - 1] * board_to_cam[a - 1].inverse();
-      const FrameResult r = session.track(read(view_file("lightGrid", b)));
+      const cv::Mat frame = read(view_file("lightGrid", b));
+      const FrameResult r = session.track(frame);
+      if (g_evidence) {
+        cv::Ptr<Surf> detector = Surf::create(eval_options().frame_features);
+        const EvidenceRow row = evidence_row(session.map(), *detector, frame, truth, distance);
+        if (row.passed) print_evidence(cv::format("pair %d -> %d", a, b).c_str(), row);
+      }
       Error e;
       if (r.has_pose()) {
         ++posed;
@@ -454,6 +550,8 @@ int main(int argc, char** argv) {
     else if (a == "--max-pos-sigma") g_max_sigma = std::atof(v.c_str());
     else if (a == "--colocated-px") g_colocated_px = std::atof(v.c_str());
     else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
+    else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;
+    else if (a == "--rival-sigmas") g_rival_sigmas = std::atof(v.c_str());
     else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
     else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());
     else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());

@@ -25,6 +25,17 @@
 //               clearly lower (planar_ambiguity_ratio), else there is no pose (kAmbiguousPose).
 //               For any shape (second_opinion), an EPnP pose of the inliers, refined, is one more
 //               candidate: LM from a poor RANSAC start can stop tens of degrees off.
+//  3d. rivals   (planar inliers, rival_sigmas > 0) negative evidence against a symmetric alias: a
+//               repetitive planar pattern (a checkerboard) fits the pose turned by a quarter or half
+//               turn about the plane normal, or shifted by a period, as well as the true one, on
+//               as many inliers. What differs is the rest of the map: the aliased pose puts map
+//               points where the frame has no matching keypoint (the white margin around the
+//               pattern). For each turn (0, 90, 180, 270 deg about the inlier plane's normal) the
+//               in-plane shift best supported by the frame keypoints' candidate matches is found
+//               by voting; each such rival is refined and guided-matched like the winner, and the
+//               map points each explains (a frame keypoint of the same sign at its projection) are
+//               compared where the two disagree; a rival clearly ahead (a sign test) makes the
+//               pose ambiguous (kAmbiguousPose).
 //  4. verdict   a pose is only returned when every check holds: enough matches, enough inliers,
 //               enough of the matches are inliers, the RMS is low, all inliers lie in front of the
 //               camera and they are not bunched in a small patch of the image. Otherwise the result
@@ -108,6 +119,17 @@ struct PoseEstimatorOptions {
   // A guided match must be closer than this times the median descriptor distance of the
   // ratio-test inliers (detector-agnostic: no absolute L2 or Hamming threshold).
   double guided_distance_factor = 1.6;
+  // Step 3d: among the map points both the winner and its best rival put in view, those only one
+  // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
+  // projection) are counted; when they favour the rival by this many standard deviations of an
+  // even split ((only rival - only winner) / sqrt(only winner + only rival)), the pose is
+  // kAmbiguousPose. 0 turns the rival search off. On rig-a the aliased poses were 6.2 and 8.5
+  // sigmas behind their rivals, right poses at most 3.3 (warps) and never behind on the pairs.
+  double rival_sigmas = 4.0;
+  double evidence_radius_px = 3.0;
+  // Each frame keypoint's this many nearest map points vote for the rivals' shifts: on a
+  // checkerboard a corner's right map point is rarely among its first few.
+  int rival_k = 16;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -122,6 +144,14 @@ struct PoseEstimate {
   int inliers = 0;
   double rms_px = 0.0;  // over the final inliers (also filled when the pose was refused)
   PoseSigma sigma;  // predicted uncertainty of the final pose (see options)
+  // Step 3d: map points the final pose puts in view, those it explains, and the most any rival
+  // explains (-1 when no rival was searched).
+  int evidence_in_view = 0;
+  int evidence_explained = 0;
+  int rival_explained = -1;
+  int rival_in_view = 0;
+  // Of the map points both put in view: explained by the winner only, by the rival only.
+  int winner_only = 0, rival_only = 0;
   // The final inliers: frame pixel and map point.
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
@@ -139,6 +169,15 @@ struct PoseTrace {
   std::vector<int> final_inliers;             // into `final_pairs`
   bool candidate_kept = false;  // the pose stands on candidate support (step 2b)
   bool guided_kept = false;
+  std::optional<RigidTransform> passed;  // the pose that passed the verdict, before step 3d
+  std::optional<RigidTransform> rival;  // the best rival of step 3d, when one was found
+  double rival_turn_deg = 0;            // its turn about the inlier plane's normal
+  struct RivalTry {
+    double turn_deg = 0;
+    int votes = 0, inliers = 0, explained = 0, winner_only = 0, rival_only = 0;
+    RigidTransform cam_from_world;
+  };
+  std::vector<RivalTry> rival_tries;  // every rival of step 3d that was refined
 };
 
 class PoseEstimator {
@@ -153,19 +192,49 @@ class PoseEstimator {
 
   const PoseEstimatorOptions& options() const { return options_; }
 
+  // Negative evidence of a pose (step 3d): the map points it puts in view (inside the image by
+  // evidence_radius_px, in front) and those it explains: a frame keypoint of the same Laplacian
+  // sign lies within evidence_radius_px of the projection. No descriptor test: on a checkerboard
+  // an aliased match can be closer in descriptor than the right one (pair 1 -> 2 of rig-a), while
+  // what an alias cannot fake is a keypoint where the frame has none (the white margin).
+  struct Evidence {
+    int in_view = 0, explained = 0;
+  };
+  // `explained`, when given, gets one flag per map point: 0 out of view, 1 in view, 2 explained.
+  Evidence evidence(const std::vector<cv::KeyPoint>& keypoints, const RigidTransform& cam_from_world,
+                    std::vector<uchar>* explained = nullptr) const;
+
  private:
   struct Match {
     int frame = -1, map = -1;
     float distance = 0;
   };
-  // Ratio-test matches; `candidates`, when given, gets every frame keypoint's candidate_k nearest
-  // same-sign map points.
+  // Ratio-test matches; `candidates` / `rival_candidates`, when given, get every frame keypoint's
+  // candidate_k / rival_k nearest same-sign map points.
   std::vector<Match> match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                           std::vector<Match>* candidates) const;
+                           std::vector<Match>* candidates, std::vector<Match>* rival_candidates) const;
   std::vector<Match> candidate_support(const std::vector<cv::KeyPoint>& keypoints, const std::vector<Match>& candidates,
                                       const RigidTransform& cam_from_world) const;
   std::vector<Match> guided_match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                   const RigidTransform& cam_from_world, float max_distance) const;
+  struct Rival {
+    RigidTransform cam_from_world;
+    Evidence evidence;
+    double turn_deg = 0;
+    // Over the map points both poses put in view: explained by the winner only, by the rival only.
+    int winner_only = 0, rival_only = 0;
+    // The winner's lead in standard deviations of a fair split (negative: the rival leads).
+    double margin() const {
+      const int n = winner_only + rival_only;
+      return n == 0 ? 0.0 : (winner_only - rival_only) / std::sqrt(static_cast<double>(n));
+    }
+  };
+  // Step 3d: the rival of `winner` (turned about `inlier_points`' plane) furthest ahead of it; none when the inliers are not planar or no rival gathers a seed's worth of votes.
+  // `winner_flags`: the winner's evidence per map point (0 out of view, 1 in view, 2 explained).
+  std::optional<Rival> best_rival(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                  const std::vector<Match>& candidates, const RigidTransform& winner,
+                                  const std::vector<cv::Point3f>& inlier_points, float max_distance,
+                                  const std::vector<uchar>& winner_flags, PoseTrace* trace) const;
 
   const SurfaceMap* map_;
   int norm_;

@@ -76,6 +76,11 @@ struct FrameResult {
   int inliers = 0;
   double rms_px = 0.0;
   PoseSigma sigma;     // predicted uncertainty of the pose (PoseEstimatorOptions)
+  // Negative evidence of a detection (PoseEstimate): map points in view, those with a frame
+  // keypoint at their projection, and the most any symmetric rival explains (-1: not searched).
+  int evidence_in_view = 0;
+  int evidence_explained = 0;
+  int rival_explained = -1;
   StageTimings timings;  // "check", "detect", "match", "pnp", "klt" (those that ran), "total"
 
   bool has_pose() const { return cam_from_world.has_value(); }
