@@ -121,6 +121,12 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     return result;
   }
 
+  // A curve linked across an occlusion edge (a stripe of the object continuing into one of the
+  // backdrop) changes colour there; cut, its two pieces are indexed on their own surfaces. Left
+  // whole, its majority colour labelled the other piece's crossings, and on sweep 14 a block of
+  // 25 nodes was decoded at the shift along the epipolar lines that the lines cannot see.
+  detail::split_at_colour_changes(vcurves, detail::classify_curve_colours(vcurves, pattern, true));
+  detail::split_at_colour_changes(hcurves, detail::classify_curve_colours(hcurves, pattern, false));
   const detail::GridTopology topo =
       detail::build_topology(vcurves, hcurves, frame.size(), options.fit_radius_px, options.max_spacing_ratio);
   result.counts.candidates = static_cast<int>(topo.crossings.size());

@@ -151,4 +151,78 @@ std::vector<float> learn_centres(const std::vector<StripeCurve>& curves, const s
   return centres;
 }
 
+int split_at_colour_changes(std::vector<StripeCurve>& curves, const std::vector<float>& centres, int window,
+                            int min_run) {
+  int cuts = 0;
+  std::vector<StripeCurve> out;
+  out.reserve(curves.size());
+  for (StripeCurve& curve : curves) {
+    // Class of each clean, coloured sample (-1 otherwise).
+    const int n = static_cast<int>(curve.samples.size());
+    std::vector<int> cls(n, -1);
+    for (int k = 0; k < n; ++k) {
+      const StripeSample& s = curve.samples[k];
+      if (!s.clean) continue;
+      float chroma = 0;
+      const float h = hue_degrees(s.colour, &chroma);
+      if (chroma < kMinChroma) continue;
+      int best = 0;
+      float best_d = 1e9f;
+      for (int c = 0; c < 4; ++c) {
+        const float d = std::abs(hue_diff(h, centres[c]));
+        if (d < best_d) best_d = d, best = c;
+      }
+      cls[k] = best;
+    }
+    // Majority over the `window` coloured samples around each one: single misread samples do not
+    // cut a curve.
+    std::vector<int> coloured;
+    for (int k = 0; k < n; ++k)
+      if (cls[k] >= 0) coloured.push_back(k);
+    const int m = static_cast<int>(coloured.size());
+    std::vector<int> smooth(m, -1);
+    for (int i = 0; i < m; ++i) {
+      std::array<int, 4> votes{};
+      for (int j = std::max(0, i - window / 2); j <= std::min(m - 1, i + window / 2); ++j) ++votes[cls[coloured[j]]];
+      const int best = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+      if (2 * votes[best] > std::min(m, window)) smooth[i] = best;
+    }
+    // Runs of one smoothed class; a cut between two long runs of different classes.
+    std::vector<int> cut_at;  // sample index where a new piece starts
+    int run_class = -1, run_start = 0, run_len = 0, prev_class = -1, prev_end = -1;
+    auto close_run = [&]() {
+      if (run_class >= 0 && run_len >= min_run) {
+        if (prev_class >= 0 && prev_class != run_class)
+          cut_at.push_back((coloured[prev_end] + coloured[run_start]) / 2 + 1);
+        prev_class = run_class;
+        prev_end = run_start + run_len - 1;
+      }
+    };
+    for (int i = 0; i < m; ++i) {
+      if (smooth[i] == run_class) {
+        ++run_len;
+        continue;
+      }
+      close_run();
+      run_class = smooth[i], run_start = i, run_len = 1;
+    }
+    close_run();
+    if (cut_at.empty()) {
+      out.push_back(std::move(curve));
+      continue;
+    }
+    int begin = 0;
+    cut_at.push_back(n);
+    for (int end : cut_at) {
+      StripeCurve piece;
+      piece.samples.assign(curve.samples.begin() + begin, curve.samples.begin() + end);
+      out.push_back(std::move(piece));
+      begin = end;
+    }
+    cuts += static_cast<int>(cut_at.size()) - 1;
+  }
+  curves.swap(out);
+  return cuts;
+}
+
 }  // namespace gridlight::detail

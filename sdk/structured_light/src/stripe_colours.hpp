@@ -28,4 +28,12 @@ std::vector<float> learn_centres(const std::vector<StripeCurve>& curves, const s
 // Hue in degrees [0, 360) of a BGR colour and its chroma (max - min channel).
 float hue_degrees(const cv::Vec3f& bgr, float* chroma = nullptr);
 
+// A curve linked across an occlusion edge carries the stripe of one surface and, past the edge,
+// a stripe of another surface (index shifted along the epipolar lines); its majority colour then
+// labels the crossings of both. Such a curve changes colour where the surfaces meet: it is cut
+// where the class of its clean samples (nearest of `centres`, smoothed over `window` samples)
+// changes between two runs of at least `min_run` samples each. Returns the number of cuts.
+int split_at_colour_changes(std::vector<StripeCurve>& curves, const std::vector<float>& centres, int window = 9,
+                            int min_run = 12);
+
 }  // namespace gridlight::detail

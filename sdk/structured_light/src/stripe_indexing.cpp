@@ -137,6 +137,11 @@ static std::vector<CurveIndex> index_pass(const std::vector<StripeCurve>& curves
   for (int c = 0; c < n; ++c) sets[uf.find(c)].push_back(c);
 
   for (int c = 0; c < n; ++c) result[c].group = uf.find(c), result[c].relative = uf.pot(c);
+  // Direct neighbours by a link the set agrees with.
+  std::vector<std::vector<int>> linked(n);
+  for (const CurveLink& link : links)
+    if (uf.find(link.a) == uf.find(link.b) && uf.pot(link.b) - uf.pot(link.a) == 1)
+      linked[link.a].push_back(link.b), linked[link.b].push_back(link.a);
   int set_id = 0;
   for (auto& [root, members] : sets) {
     ++st.sets;
@@ -165,6 +170,16 @@ static std::vector<CurveIndex> index_pass(const std::vector<StripeCurve>& curves
         if (other.label == expected_labels[k + dk]) ++support;
       }
       if (!own_match && (support < 3 || support < neighbours - 1)) continue;
+      // Two linked stripes that both contradict the code: more likely a piece of another surface
+      // joined to the set with a wrong step than two misread colours side by side.
+      if (!own_match) {
+        bool pair = false;
+        for (int o : linked[c]) {
+          const int ko = uf.pot(o) + best.offset;
+          pair |= curves[o].label >= 0 && ko >= 0 && ko < visible && curves[o].label != expected_labels[ko];
+        }
+        if (pair) continue;
+      }
       if (own_match && neighbours > 0 && support == 0) continue;
       CurveIndex& ci = result[c];
       ci.index = k;

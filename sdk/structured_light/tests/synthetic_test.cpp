@@ -71,7 +71,7 @@ TEST(SyntheticTest, SweepScenesPooled) {
   }
   std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
   ASSERT_GT(visible, 2000);
-  // Measured 2244 of 2336 (96.1%; 2241 before the fitted-end fragment joins) with GCC 12 Release;
+  // Measured 2245 of 2336 (96.1%; 2241 before the fitted-end fragment joins) with GCC 12 Release;
   // clang 14 ASan+UBSan renders the same scenes now that the sweep draws its random numbers in a
   // fixed order (they rendered other scenes before).
   EXPECT_GE(found, 0.957 * visible);
@@ -100,7 +100,7 @@ TEST(SyntheticTest, TexturedHeadScene) {
   std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
               s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
   ASSERT_GT(s.visible, 250);
-  // Measured: 238 decoded, 238 correct, 236 of 284 visible found (83.1%), 65 on the head itself
+  // Measured: 237 decoded, 237 correct, 235 of 284 visible found (82.7%), 66 on the head itself
   // (231 decoded, 229 found before the fitted-end fragment joins and the 2-vote epipolar decoding).
   EXPECT_GE(s.decoded, 230);
   EXPECT_GE(on_head, 60);
