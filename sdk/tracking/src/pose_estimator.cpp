@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <climits>
 #include <cstdint>
 #include <limits>
 #include <unordered_map>
@@ -525,52 +526,58 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     const double ca = std::cos(angle), sa = std::sin(angle);
     // The rival maps a plane point X to the winner's view of turn(X) + shift, turn about c: a frame
     // keypoint at plane point B votes shift = turn^-1(B) - X for each of its candidate map points X.
-    std::unordered_map<std::uint64_t, std::vector<std::size_t>> votes;
-    auto key = [](long long a, long long b) {
-      return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b);
-    };
     std::vector<cv::Vec2d> shift(candidates.size());
+    std::vector<cv::Point> cell(candidates.size(), cv::Point(INT_MIN, INT_MIN));
+    int x0 = INT_MAX, y0 = INT_MAX, x1 = INT_MIN, y1 = INT_MIN;
     for (std::size_t k = 0; k < candidates.size(); ++k) {
       const Match& m = candidates[k];
       if (!hits[m.frame] || !map_on[m.map]) continue;
       const cv::Vec2d& b = on_plane[m.frame];
       const cv::Vec2d back(ca * b[0] + sa * b[1], -sa * b[0] + ca * b[1]);
       shift[k] = back - map_plane[m.map];
-      votes[key(static_cast<long long>(std::floor(shift[k][0] / bin)),
-                static_cast<long long>(std::floor(shift[k][1] / bin)))].push_back(k);
+      const double fx = std::floor(shift[k][0] / bin), fy = std::floor(shift[k][1] / bin);
+      if (!(std::abs(fx) < 1e5 && std::abs(fy) < 1e5)) continue;  // a ray nearly along the plane
+      cell[k] = cv::Point(static_cast<int>(fx), static_cast<int>(fy));
+      x0 = std::min(x0, cell[k].x), x1 = std::max(x1, cell[k].x);
+      y0 = std::min(y0, cell[k].y), y1 = std::max(y1, cell[k].y);
     }
-    // The bin whose 3x3 neighbourhood holds the most distinct votes, the winner's own (turn 0,
-    // no shift) excepted.
-    long long best_x = 0, best_y = 0;
-    std::size_t best_count = 0;
-    for (const auto& entry : votes) {
-      const long long bx = static_cast<std::int32_t>(static_cast<std::uint32_t>(entry.first >> 32));
-      const long long by = static_cast<std::int32_t>(static_cast<std::uint32_t>(entry.first & 0xffffffffu));
-      if (turn == 0 && std::hypot(bx + 0.5, by + 0.5) < 3.0) continue;
-      std::size_t count = 0;
-      for (long long dy = -1; dy <= 1; ++dy)
-        for (long long dx = -1; dx <= 1; ++dx) {
-          auto it = votes.find(key(bx + dx, by + dy));
-          if (it != votes.end()) count += it->second.size();
-        }
-      if (count > best_count || (count == best_count && (bx < best_x || (bx == best_x && by < best_y)))) {
-        best_count = count, best_x = bx, best_y = by;
+    if (x0 > x1) continue;
+    // Counts on a dense grid with a one-bin border, then their 3x3 sums: the bin whose
+    // neighbourhood holds the most votes, the winner's own (turn 0, no shift) excepted.
+    const int gw = x1 - x0 + 3, gh = y1 - y0 + 3;
+    if (static_cast<double>(gw) * gh > 4e6) continue;  // shifts spread over metres: no pattern
+    std::vector<int> counts(static_cast<std::size_t>(gw) * gh, 0), rows(counts.size(), 0);
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      if (cell[k].x != INT_MIN) ++counts[static_cast<std::size_t>(cell[k].y - y0 + 1) * gw + (cell[k].x - x0 + 1)];
+    }
+    for (int gy = 0; gy < gh; ++gy) {
+      for (int gx = 1; gx < gw - 1; ++gx) {
+        const std::size_t i = static_cast<std::size_t>(gy) * gw + gx;
+        rows[i] = counts[i - 1] + counts[i] + counts[i + 1];
       }
     }
-    if (static_cast<int>(best_count) < options_.seed_inliers) continue;
+    int best_x = 0, best_y = 0, best_count = 0;
+    for (int gx = 1; gx < gw - 1; ++gx) {
+      for (int gy = 1; gy < gh - 1; ++gy) {
+        const std::size_t i = static_cast<std::size_t>(gy) * gw + gx;
+        if (counts[i] == 0) continue;
+        const int sum = rows[i - gw] + rows[i] + rows[i + gw];
+        if (sum <= best_count) continue;
+        const int bx = gx - 1 + x0, by = gy - 1 + y0;
+        if (turn == 0 && std::hypot(bx + 0.5, by + 0.5) < 3.0) continue;
+        best_count = sum, best_x = bx, best_y = by;
+      }
+    }
+    if (best_count < options_.seed_inliers) continue;
     std::vector<cv::Point3f> r_points;
     std::vector<cv::Point2f> r_pixels;
     cv::Vec2d mean_shift(0, 0);
-    for (long long dy = -1; dy <= 1; ++dy)
-      for (long long dx = -1; dx <= 1; ++dx) {
-        auto it = votes.find(key(best_x + dx, best_y + dy));
-        if (it == votes.end()) continue;
-        for (std::size_t k : it->second) {
-          r_points.push_back(map.points[candidates[k].map]);
-          r_pixels.push_back(keypoints[candidates[k].frame].pt);
-          mean_shift += shift[k];
-        }
-      }
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      if (cell[k].x == INT_MIN || std::abs(cell[k].x - best_x) > 1 || std::abs(cell[k].y - best_y) > 1) continue;
+      r_points.push_back(map.points[candidates[k].map]);
+      r_pixels.push_back(keypoints[candidates[k].frame].pt);
+      mean_shift += shift[k];
+    }
     mean_shift *= 1.0 / r_points.size();
     // world -> world: X -> c + turn(X - c + shift), then the winner's camera.
     const cv::Matx33d turn_R = rotation_from_rodrigues(n * angle);
@@ -604,7 +611,7 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
       candidate.rival_only += flags[j] == 2 && winner_flags[j] != 2;
     }
     if (trace) {
-      trace->rival_tries.push_back({turn * 90.0, static_cast<int>(best_count), static_cast<int>(rival.inliers.size()),
+      trace->rival_tries.push_back({turn * 90.0, best_count, static_cast<int>(rival.inliers.size()),
                                     e.explained, candidate.winner_only, candidate.rival_only, rival.cam_from_world});
     }
     if (!best || candidate.margin() < best->margin()) best = candidate;
