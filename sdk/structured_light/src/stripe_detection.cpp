@@ -268,7 +268,11 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       int best = -1;
       float best_err = static_cast<float>(params.link_tolerance);
       const int cx = static_cast<int>(s.across);
-      for (int k = std::max(0, cx - 2); k <= std::min(width - 1, cx + 2); ++k) {
+      // Curves last seen as far away as the slope (at most 1 px per row) can carry them over the
+      // longest gap: with +-2 px only, a stripe slanted by 35-45 degrees lost its curve at every
+      // crossing (the sweep's box tops, the head's neck).
+      const int reach = params.max_gap + 1;
+      for (int k = std::max(0, cx - reach); k <= std::min(width - 1, cx + reach); ++k) {
         const int id = owner[k];
         if (id < 0) continue;
         OpenCurve& oc = open[id];

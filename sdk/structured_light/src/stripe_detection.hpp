@@ -59,7 +59,7 @@ struct StripeDetectionParams {
   // gap a crossing leaves, and the fragments between crossings stayed apart (sweep 13's box top).
   int join_fit_samples = 10;
   double join_fit_tolerance = 1.0;
-  double join_fit_max_slope_diff = 0.05;
+  double join_fit_max_slope_diff = 0.15;
 };
 
 // Ridge images for both families from a BGR frame: vertical stripes use d2/dx2 and horizontal

@@ -71,10 +71,11 @@ TEST(SyntheticTest, SweepScenesPooled) {
   }
   std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
   ASSERT_GT(visible, 2000);
-  // Measured 2245 of 2336 (96.1%; 2241 before the fitted-end fragment joins) with GCC 12 Release;
+  // Measured 2251 of 2336 (96.4%; 2241 before this round's linking, join and set-decoding changes)
+  // with GCC 12 Release;
   // clang 14 ASan+UBSan renders the same scenes now that the sweep draws its random numbers in a
   // fixed order (they rendered other scenes before).
-  EXPECT_GE(found, 0.957 * visible);
+  EXPECT_GE(found, 0.96 * visible);
   EXPECT_GE(correct, 0.995 * decoded);
 }
 
@@ -100,12 +101,12 @@ TEST(SyntheticTest, TexturedHeadScene) {
   std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
               s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
   ASSERT_GT(s.visible, 250);
-  // Measured: 237 decoded, 237 correct, 235 of 284 visible found (82.7%), 66 on the head itself
-  // (231 decoded, 229 found before the fitted-end fragment joins and the 2-vote epipolar decoding).
-  EXPECT_GE(s.decoded, 230);
-  EXPECT_GE(on_head, 60);
+  // Measured: 245 decoded, 245 correct, 243 of 284 visible found (85.6%), 70 on the head itself
+  // (231 decoded, 229 found, 66 on the head before this round's linking and join changes).
+  EXPECT_GE(s.decoded, 238);
+  EXPECT_GE(on_head, 65);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
-  EXPECT_GE(s.visible_decoded, 0.81 * s.visible);
+  EXPECT_GE(s.visible_decoded, 0.835 * s.visible);
   EXPECT_LE(s.median_error_mm, 0.5);
 }
 
