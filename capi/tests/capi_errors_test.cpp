@@ -163,7 +163,11 @@ TEST(CApiErrorsSession, CreateRefusesOldStructsUnknownTailsAndNan) {
   struct Newer {
     gridlight_session_options v1;
     int64_t future;
-  } newer{GRIDLIGHT_SESSION_OPTIONS_INIT, 3};
+  } newer;
+  // Zeroed first: the padding after v1 is part of the tail the library checks.
+  std::memset(&newer, 0, sizeof(newer));
+  newer.v1 = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  newer.future = 3;
   newer.v1.struct_size = sizeof(Newer);
   EXPECT_EQ(gridlight_session_create(rig, &newer.v1, &s), GRIDLIGHT_ERROR_STRUCT_SIZE);
   EXPECT_NE(last_error().find("newer than this library"), std::string::npos) << last_error();

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <filesystem>
 #include <cstring>
 #include <fstream>
@@ -31,6 +33,7 @@ struct Frames {
   cv::Mat pattern, reference;
   std::vector<cv::Mat> sequence;
   std::vector<RigidTransform> poses;
+  std::vector<cv::Mat> still;  // the scan pose again, each with its own sensor noise
 };
 
 cv::Mat render(gridlight_virtual_rig* vr, int32_t what, const RigidTransform* pose, uint64_t index) {
@@ -63,6 +66,8 @@ const Frames& frames() {
       out.sequence.push_back(render(vr, GRIDLIGHT_PROJECT_WHITE, &p.cam_from_world, 10 + out.sequence.size()));
       out.poses.push_back(p.cam_from_world);
     }
+    const RigidTransform scan_pose;
+    for (uint64_t i = 0; i < 5; ++i) out.still.push_back(render(vr, GRIDLIGHT_PROJECT_WHITE, &scan_pose, 100 + i));
     gridlight_virtual_rig_destroy(vr);
     gridlight_rig_destroy(rig);
     return out;
@@ -289,6 +294,50 @@ TEST(CApiSessionThreads, FourSessionsOnFourThreadsMatchASingleSession) {
   gridlight_rig_destroy(rig);
 }
 
+// Tracks the still frames with a session made with `options`; the poses as matrices.
+std::vector<cv::Matx44d> still_poses(const gridlight_session_options& options) {
+  gridlight_rig* rig = nullptr;
+  gridlight_session* session = nullptr;
+  EXPECT_EQ(gridlight_rig_create_default(&rig), GRIDLIGHT_OK);
+  EXPECT_EQ(gridlight_session_create(rig, &options, &session), GRIDLIGHT_OK) << last_error();
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  EXPECT_EQ(gridlight_session_scan(session, &p, &ref, nullptr, nullptr), GRIDLIGHT_OK) << last_error();
+  std::vector<cv::Matx44d> out;
+  for (const cv::Mat& f : frames().still) {
+    const gridlight_image_view v = view_of(f);
+    gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+    EXPECT_EQ(gridlight_session_track(session, &v, &r), GRIDLIGHT_OK) << last_error();
+    if (!r.has_pose) continue;
+    cv::Matx44d m = cv::Matx44d::eye();
+    for (int k = 0; k < 9; ++k) m(k / 3, k % 3) = r.cam_from_world.rotation[k];
+    for (int k = 0; k < 3; ++k) m(k, 3) = r.cam_from_world.translation[k];
+    out.push_back(m);
+  }
+  gridlight_session_destroy(session);
+  gridlight_rig_destroy(rig);
+  return out;
+}
+
+TEST(CApiSessionSmoothing, SmoothPoseChangesTheJitterNotTheAnswer) {
+  gridlight_session_options o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.use_klt = 0;  // detection poses are the ones smoothed
+  const std::vector<cv::Matx44d> raw = still_poses(o);
+  o.smooth_pose = 1;
+  const std::vector<cv::Matx44d> smoothed = still_poses(o);
+  ASSERT_EQ(raw.size(), frames().still.size());
+  ASSERT_EQ(smoothed.size(), raw.size());
+  // The first pose passes through; later ones are pulled toward the filter's prediction.
+  EXPECT_EQ(cv::norm(raw[0] - smoothed[0], cv::NORM_INF), 0.0);
+  double moved = 0.0;
+  for (size_t i = 0; i < raw.size(); ++i) {
+    moved = std::max(moved, cv::norm(raw[i] - smoothed[i], cv::NORM_INF));
+    cv::Matx33d R;
+    for (int k = 0; k < 9; ++k) R.val[k] = smoothed[i](k / 3, k % 3);
+    EXPECT_LT(rotation_angle_between(R, cv::Matx33d::eye()) * 180 / CV_PI, 0.5) << "frame " << i;
+  }
+  EXPECT_GT(moved, 1e-9);
+}
+
 TEST(CApiSessionCreate, OptionsAreValidated) {
   gridlight_rig* rig = nullptr;
   ASSERT_EQ(gridlight_rig_create_default(&rig), GRIDLIGHT_OK);
@@ -299,6 +348,17 @@ TEST(CApiSessionCreate, OptionsAreValidated) {
   o = GRIDLIGHT_SESSION_OPTIONS_INIT;
   o.use_klt = 5;
   EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.smooth_pose = 2;
+  EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("smooth_pose"), std::string::npos) << last_error();
+  // A 0.1.0 struct ends before smooth_pose; it is accepted and gets the default.
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.struct_size = offsetof(gridlight_session_options, smooth_pose);
+  o.smooth_pose = 7;  // beyond the old struct: never read
+  ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << last_error();
+  gridlight_session_destroy(s);
+  s = nullptr;
   o = GRIDLIGHT_SESSION_OPTIONS_INIT;
   o.canvas_width = 10;
   EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);

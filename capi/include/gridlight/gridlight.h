@@ -41,7 +41,7 @@ extern "C" {
 /* ---- Versions --------------------------------------------------------------------------- */
 
 #define GRIDLIGHT_VERSION_MAJOR 0
-#define GRIDLIGHT_VERSION_MINOR 1
+#define GRIDLIGHT_VERSION_MINOR 2
 #define GRIDLIGHT_VERSION_PATCH 0
 /* major * 10000 + minor * 100 + patch, of the header the app was compiled with. */
 #define GRIDLIGHT_HEADER_VERSION \
@@ -49,7 +49,7 @@ extern "C" {
 
 /* The version of the library loaded at run time, in the GRIDLIGHT_HEADER_VERSION encoding. */
 GRIDLIGHT_API int32_t gridlight_runtime_version(void);
-/* "0.1.0": the runtime version as text (static storage). */
+/* "0.2.0": the runtime version as text (static storage). */
 GRIDLIGHT_API const char* gridlight_runtime_version_string(void);
 
 /* ---- Status codes (fixed values, append-only) ------------------------------------------- */
@@ -173,8 +173,11 @@ typedef struct gridlight_session_options {
   int32_t max_keypoints;  /* per tracked frame; 0: the SDK's default */
   float ratio_test;       /* 2-NN ratio; 0: the default 0.7 */
   int32_t use_klt;        /* frame-to-frame KLT between detections: -1 default, 0 off, 1 on */
+  /* Added in 0.2 (older structs stop before it and get the default): smoothing of detection poses
+   * with at most one frame of lag (less jitter, see docs/tracking.md): -1 default (off), 0 off, 1 on. */
+  int32_t smooth_pose;
 } gridlight_session_options;
-#define GRIDLIGHT_SESSION_OPTIONS_INIT {sizeof(gridlight_session_options), 0, 0, 0, 0.0f, -1}
+#define GRIDLIGHT_SESSION_OPTIONS_INIT {sizeof(gridlight_session_options), 0, 0, 0, 0.0f, -1, -1}
 
 GRIDLIGHT_API int32_t gridlight_session_create(const gridlight_rig* rig, const gridlight_session_options* options,
                                                gridlight_session** out_session);
