@@ -44,6 +44,29 @@ PoseSmoother::PoseSmoother(PoseSmoothingOptions options) : options_(options) { o
 
 void PoseSmoother::reset() { state_.reset(); }
 
+RigidTransform PoseSmoother::pass_through(const RigidTransform& measured_cam_from_world) {
+  const cv::Matx33d measured_R = measured_cam_from_world.R.t();
+  const cv::Vec3d measured_centre = measured_cam_from_world.target_origin_in_source();
+  advance(measured_R, measured_centre, measured_R, measured_centre);
+  return measured_cam_from_world;
+}
+
+void PoseSmoother::advance(const cv::Matx33d& out_R, const cv::Vec3d& out_centre, const cv::Matx33d& measured_R,
+                           const cv::Vec3d& measured_centre) {
+  if (!state_) {
+    state_ = State{out_R, out_centre, {0, 0, 0}, {0, 0, 0}, measured_R, measured_centre};
+    return;
+  }
+  State& s = *state_;
+  const double b = options_.velocity_gain;
+  s.angular_step = s.angular_step * (1.0 - b) + rodrigues_from_rotation(out_R * s.world_R_cam.t()) * b;
+  s.centre_step = s.centre_step * (1.0 - b) + (out_centre - s.centre) * b;
+  s.world_R_cam = out_R;
+  s.centre = out_centre;
+  s.measured_R = measured_R;
+  s.measured_centre = measured_centre;
+}
+
 RigidTransform PoseSmoother::update(const RigidTransform& measured_cam_from_world, const PoseSigma& sigma,
                                     double scene_distance) {
   if (!(scene_distance > 0.0) || !std::isfinite(scene_distance)) {
@@ -51,11 +74,8 @@ RigidTransform PoseSmoother::update(const RigidTransform& measured_cam_from_worl
   }
   const cv::Matx33d measured_R = measured_cam_from_world.R.t();
   const cv::Vec3d measured_centre = measured_cam_from_world.target_origin_in_source();
-  if (!state_) {
-    state_ = State{measured_R, measured_centre, {0, 0, 0}, {0, 0, 0}, measured_R, measured_centre};
-    return measured_cam_from_world;
-  }
-  State& s = *state_;
+  if (!state_) return pass_through(measured_cam_from_world);
+  const State& s = *state_;
   const cv::Matx33d predicted_R = rotation_from_rodrigues(s.angular_step) * s.world_R_cam;
   const cv::Vec3d predicted_centre = s.centre + s.centre_step;
   const cv::Vec3d rotation_residual = rodrigues_from_rotation(measured_R * predicted_R.t());
@@ -74,13 +94,7 @@ RigidTransform PoseSmoother::update(const RigidTransform& measured_cam_from_worl
   out_R = clamp_toward(out_R, measured_R, rotation_angle_between(measured_R, s.measured_R));
   out_centre = clamp_toward(out_centre, measured_centre, cv::norm(measured_centre - s.measured_centre));
 
-  const double b = options_.velocity_gain;
-  s.angular_step = s.angular_step * (1.0 - b) + rodrigues_from_rotation(out_R * s.world_R_cam.t()) * b;
-  s.centre_step = s.centre_step * (1.0 - b) + (out_centre - s.centre) * b;
-  s.world_R_cam = out_R;
-  s.centre = out_centre;
-  s.measured_R = measured_R;
-  s.measured_centre = measured_centre;
+  advance(out_R, out_centre, measured_R, measured_centre);
 
   RigidTransform cam_from_world;
   cam_from_world.R = out_R.t();

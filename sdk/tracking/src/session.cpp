@@ -108,7 +108,11 @@ FrameResult Session::track(const cv::Mat& frame) {
   }
   const double distance = cv::norm(r.cam_from_world->target_origin_in_source() - map_centroid_);
   // A camera at the map's centroid has no scale to put the position sigma on: pass it through.
-  if (distance > 0.0) r.cam_from_world = smoother_.update(*r.cam_from_world, r.sigma, distance);
+  if (r.source == PoseSource::kKlt || !(distance > 0.0)) {
+    smoother_.pass_through(*r.cam_from_world);
+  } else {
+    r.cam_from_world = smoother_.update(*r.cam_from_world, r.sigma, distance);
+  }
   return r;
 }
 

@@ -120,6 +120,22 @@ TEST(PoseSmoother, TakesAJumpAtOnceAndStaysWithinOneFrameOfSlowMotion) {
   }
 }
 
+TEST(PoseSmoother, PassedThroughPosesCarryTheVelocity) {
+  // KLT poses are passed through; a detection after them continues their motion without lag.
+  PoseSmoother smoother(enabled());
+  const PoseSigma sigma{0.05, 0.05};
+  for (int i = 0; i < 30; ++i) {
+    const RigidTransform m = camera_at({3.0 * i, 0, 0}, 0.2 * kDeg * i);
+    const RigidTransform s = smoother.pass_through(m);
+    EXPECT_LT(rotation_error_deg(s, m), 1e-12);
+    EXPECT_LT(centre_error(s, m), 1e-12);
+  }
+  const RigidTransform m = camera_at({3.0 * 30, 0, 0}, 0.2 * kDeg * 30);
+  const RigidTransform s = smoother.update(m, sigma, kDistance);
+  EXPECT_LT(rotation_error_deg(s, m), 1e-3);
+  EXPECT_LT(centre_error(s, m), 1e-2);
+}
+
 TEST(PoseSmoother, ResetPassesTheNextPoseThrough) {
   PoseSmoother smoother(enabled());
   const PoseSigma sigma{0.05, 0.05};

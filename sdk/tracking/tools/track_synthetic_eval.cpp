@@ -1,12 +1,16 @@
 // Full synthetic tracking evaluation (the bars): 300 frames per sequence on the virtual rig,
 // 5,000 noise frames, with and without KLT. Prints one table line per sequence and the verdict.
 //
-//   gridlight_track_synthetic_eval [--frames 300] [--noise 5000] [--klt 0|1|both] [--only orbit,shake]
+//   gridlight_track_synthetic_eval [--frames 300] [--noise 5000] [--klt 0|1|both] [--smoothing 0|1|both]
+//                                  [--only orbit,shake]
 //                                  [--supersampling 2] [--map scanner|truth] [--ext-gap G --ext-radius R]
 //
 // --map scanner (default): the map is anchored on the structured-light Scanner's scan of the
 // rendered pattern frame, as in the product. --map truth anchors it on the renderer's depth: a
 // diagnostic that separates scan losses from tracking losses, not the bar measurement.
+// --smoothing 1 turns on SessionOptions::smoothing (PoseSmoother; --smooth-min-gain G,
+// --smooth-velocity-gain B, --smooth-follow S set its options); each line then also gives the
+// jitter, the error of the frame-to-frame motion, to compare with the unsmoothed sessions.
 //                                  [--dump DIR] [--csv FILE]
 #include <opencv2/imgcodecs.hpp>
 
@@ -31,12 +35,17 @@ int main(int argc, char** argv) {
   int frames = 300, noise = 5000, supersampling = 2;
   const SurfaceMapOptions map_defaults;
   double ext_gap = map_defaults.extension_gap_spacings, ext_radius = map_defaults.extension_radius_spacings;
-  std::string klt = "both", dump, csv, only, map = "scanner";
+  PoseSmoothingOptions smooth;
+  std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--frames") frames = std::atoi(v.c_str());
     else if (a == "--noise") noise = std::atoi(v.c_str());
     else if (a == "--klt") klt = v;
+    else if (a == "--smoothing") smoothing = v;
+    else if (a == "--smooth-min-gain") smooth.min_gain = std::atof(v.c_str());
+    else if (a == "--smooth-velocity-gain") smooth.velocity_gain = std::atof(v.c_str());
+    else if (a == "--smooth-follow") smooth.follow_sigmas = std::atof(v.c_str());
     else if (a == "--dump") dump = v;
     else if (a == "--csv") csv = v;
     else if (a == "--only") only = v;
@@ -60,18 +69,26 @@ int main(int argc, char** argv) {
   std::ofstream out;
   if (!csv.empty()) {
     out.open(csv);
-    out << "klt,sequence,frame,occluded,state,reason,source,inliers,rms_px,rot_err_deg,pos_err_pct,total_ms\n";
+    out << "klt,smooth,sequence,frame,occluded,state,reason,source,inliers,rms_px,rot_err_deg,pos_err_pct,total_ms\n";
   }
   bool all_pass = true;
-  std::vector<int> modes;
-  if (klt != "1") modes.push_back(0);
-  if (klt != "0") modes.push_back(1);
+  std::vector<int> modes, smooth_modes;
+  for (int k = 0; k < 2; ++k) {
+    for (int sm = 0; sm < 2; ++sm) {
+      if ((klt == "both" || klt == std::to_string(k)) && (smoothing == "both" || smoothing == std::to_string(sm))) {
+        modes.push_back(k);
+        smooth_modes.push_back(sm);
+      }
+    }
+  }
   std::vector<std::unique_ptr<Session>> sessions;
   std::vector<Session*> raw;
   ScanResult scan;
-  for (int use_klt : modes) {
+  for (std::size_t m = 0; m < modes.size(); ++m) {
     SessionOptions options;
-    options.tracker.klt.enabled = use_klt != 0;
+    options.tracker.klt.enabled = modes[m] != 0;
+    options.smoothing = smooth;
+    options.smoothing.enabled = smooth_modes[m] != 0;
     options.map.extension_gap_spacings = ext_gap;
     options.map.extension_radius_spacings = ext_radius;
     sessions.push_back(make_scanned_session(world, options, source, &scan));
@@ -108,9 +125,34 @@ int main(int argc, char** argv) {
     const int n = kind == SequenceKind::kNoise ? noise : frames;
     if (n < 2) continue;
     const std::vector<SequenceReport> reps = run_sequence(world, raw, kind, n);
+    const SyntheticWorld::Plan plan = world.plan(kind, n);
     for (std::size_t k = 0; k < reps.size(); ++k) {
       const SequenceReport& rep = reps[k];
-      std::printf("klt %d  %s\n", modes[k], rep.summary().c_str());
+      std::printf("klt %d smooth %d  %s\n", modes[k], smooth_modes[k], rep.summary().c_str());
+      // Jitter: the error of the frame-to-frame motion between consecutive posed frames (what an
+      // overlay shows as shaking), rotation in degrees and camera-centre step in % of the distance.
+      std::vector<double> jitter_rot, jitter_pos;
+      for (std::size_t i = 1; i < rep.log.size(); ++i) {
+        const FrameLog &a = rep.log[i - 1], &b = rep.log[i];
+        if (!a.result.has_pose() || !b.result.has_pose() || !plan.poses[a.index] || !plan.poses[b.index]) continue;
+        const RigidTransform est = *b.result.cam_from_world * a.result.cam_from_world->inverse();
+        const RigidTransform truth = *plan.poses[b.index] * plan.poses[a.index]->inverse();
+        jitter_rot.push_back(rotation_angle_between(est.R, truth.R) * 180.0 / 3.14159265358979323846);
+        const cv::Vec3d step_est = b.result.cam_from_world->target_origin_in_source() -
+                                   a.result.cam_from_world->target_origin_in_source();
+        const cv::Vec3d step_true =
+            plan.poses[b.index]->target_origin_in_source() - plan.poses[a.index]->target_origin_in_source();
+        const double distance = cv::norm(plan.poses[b.index]->target_origin_in_source() - world.target());
+        jitter_pos.push_back(100.0 * cv::norm(step_est - step_true) / distance);
+      }
+      if (!jitter_rot.empty()) {
+        auto median = [](std::vector<double> v) {
+          std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+          return v[v.size() / 2];
+        };
+        std::printf("   jitter (%zu consecutive pairs): rot med %.4f deg  pos med %.4f%%\n", jitter_rot.size(),
+                    median(jitter_rot), median(jitter_pos));
+      }
       bool pass = rep.false_poses == 0 && rep.noise_poses == 0 && rep.posed_occluded == 0;
       if (kind != SequenceKind::kNoise) {
         pass = pass && rep.median_rotation_deg <= 0.3 && rep.median_position_percent <= 0.5 &&
@@ -121,7 +163,7 @@ int main(int argc, char** argv) {
       if (!pass) std::printf("   ^ FAILS a bar\n");
       if (out) {
         for (const FrameLog& l : rep.log) {
-          out << modes[k] << ',' << to_string(kind) << ',' << l.index << ',' << l.occluded << ','
+          out << modes[k] << ',' << smooth_modes[k] << ',' << to_string(kind) << ',' << l.index << ',' << l.occluded << ','
               << to_string(l.result.state) << ",\"" << to_string(l.result.reason) << "\"," << to_string(l.result.source)
               << ',' << l.result.inliers << ',' << l.result.rms_px << ',' << l.rotation_deg << ','
               << l.position_percent << ',' << l.result.timings.get("total") << '\n';

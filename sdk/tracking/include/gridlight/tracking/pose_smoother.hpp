@@ -13,6 +13,9 @@
 // distance), so the output is at most one frame behind whatever the camera does.
 //
 // A frame without a pose (or reset()) forgets the history: the next posed frame is passed through.
+// Session smooths detection poses only: a KLT pose is refined from the previous pose and is smooth
+// already (measured: smoothing it doubled the frame-to-frame jitter), so it is passed through and
+// only updates the filter.
 
 #include <optional>
 
@@ -45,6 +48,9 @@ class PoseSmoother {
   // uncertainty; `scene_distance` (rig units, > 0) turns its position percentage into a length.
   RigidTransform update(const RigidTransform& measured_cam_from_world, const PoseSigma& sigma,
                         double scene_distance);
+  // Takes a pose that is smooth already (a KLT frame, refined from the previous pose) as it is,
+  // carrying the filter's state and velocity along, and returns it.
+  RigidTransform pass_through(const RigidTransform& measured_cam_from_world);
   // Forget the history (a frame without a pose, a new map).
   void reset();
 
@@ -59,6 +65,10 @@ class PoseSmoother {
     cv::Matx33d measured_R;    // last measured orientation (world_R_cam)
     cv::Vec3d measured_centre; // last measured centre
   };
+  // The new smoothed pose becomes the state; the velocity follows the step it made.
+  void advance(const cv::Matx33d& out_R, const cv::Vec3d& out_centre, const cv::Matx33d& measured_R,
+               const cv::Vec3d& measured_centre);
+
   PoseSmoothingOptions options_;
   std::optional<State> state_;
 };
