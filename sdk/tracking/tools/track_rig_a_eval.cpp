@@ -21,6 +21,8 @@
 //                 a rival explaining half as much), the map points the pose and its best rival
 //                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
 //                 every rival tried.
+//   --one-thread 1  OpenCV and SURF on this thread only, so that the printed thread CPU time of
+//                 track() is its one-core cost.
 //   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
 //                 keypoint at their true projection, their descriptor rank, and how many right ones
 //                 the ratio test, RANSAC, refinement and the final (guided) inliers keep.
@@ -32,6 +34,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <string>
@@ -48,7 +51,7 @@ using namespace gridlight;
 namespace {
 
 bool g_diagnose = false;
-bool g_evidence = false, g_evidence_tries = false;
+bool g_evidence = false, g_evidence_tries = false, g_one_thread = false;
 double g_rival_sigmas = -1;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
@@ -76,6 +79,7 @@ SessionOptions eval_options() {
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
   if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
   if (g_rival_sigmas >= 0) o.tracker.pose.rival_sigmas = g_rival_sigmas;
+  if (g_one_thread) o.map_features.threads = o.frame_features.threads = 1;
   return o;
 }
 
@@ -92,6 +96,13 @@ cv::Mat read(const std::string& path) {
   cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
   if (m.empty()) throw FileError(path, "", "cannot be read");
   return m;
+}
+
+// This thread's CPU time (OpenCV may run other threads; the estimator runs on this one).
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
 }
 
 double median(std::vector<double> v) {
@@ -366,7 +377,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   std::vector<std::pair<int, LossCounts>> diagnosis;
   const std::vector<RigidTransform> board_to_cam = board_poses();
   int all_half = 0, all_posed_half = 0, all_gross = 0;
-  std::vector<double> margins, rival_ms, rival_share;
+  std::vector<double> margins, rival_ms, rival_share, track_cpu_ms;
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
@@ -394,7 +405,9 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
                             rotation_from_rodrigues({0, yaw, 0});
       double in_view = 0;
       const cv::Mat frame = rotate_view(white, rig.camera, R, &in_view);
+      const double cpu_start = thread_cpu_ms();
       const FrameResult r = session.track(frame);
+      track_cpu_ms.push_back(thread_cpu_ms() - cpu_start);
       const RigidTransform truth{R, {0, 0, 0}};
       if (r.rival_explained >= 0) {
         rival_ms.push_back(r.timings.get("rivals"));
@@ -467,6 +480,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::printf("winner's margin over its best rival (sigmas) over %zu poses that passed the verdict: min %.2f, p1 %.2f, "
                 "p5 %.2f, p10 %.2f, median %.2f\n", margins.size(), q(0), q(0.01), q(0.05), q(0.1), q(0.5));
   }
+  std::printf("track(): median %.2f ms thread CPU time per warp over %zu warps\n", median(track_cpu_ms),
+              track_cpu_ms.size());
   if (!rival_ms.empty()) {
     std::printf("rival search (step 3d) on %zu frames: median %.2f ms wall clock, median %.1f%% of the frame's total\n",
                 rival_ms.size(), median(rival_ms), 100.0 * median(rival_share));
@@ -552,6 +567,7 @@ int main(int argc, char** argv) {
     else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
     else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;
     else if (a == "--rival-sigmas") g_rival_sigmas = std::atof(v.c_str());
+    else if (a == "--one-thread") g_one_thread = std::atoi(v.c_str()) != 0;
     else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
     else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());
     else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());
@@ -574,6 +590,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (g_one_thread) cv::setNumThreads(1);
   try {
     const RigCalibration rig = load_rig(kDir + "calibration.yml").rig;
     const PatternDescriptor pattern = make_pattern(rig.projector.image_size, {1920, 1440});
