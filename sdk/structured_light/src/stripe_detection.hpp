@@ -46,7 +46,7 @@ struct StripeDetectionParams {
   int local_window = 31;
   double anisotropy = 1.0;
   int max_gap = 6;
-  double link_tolerance = 1.5;
+  double link_tolerance = 1.8;
   int min_samples = 6;
   int background_offset = 3;  // px beside the stripe where background is read
   // A stripe is brighter than BOTH sides by at least this times its ridge strength. The second

@@ -68,7 +68,9 @@ struct GridDecoderOptions {
   int local_window_px = 31;           // neighbourhood of "nearby" above
   double ridge_anisotropy = 1.0;      // across-stripe curvature must exceed this times along-stripe
   int max_gap_px = 6;                 // gaps bridged along a stripe (crossings, noise)
-  double link_tolerance_px = 1.5;     // sideways jump allowed between linked centre samples
+  // Sideways jump allowed between linked centre samples (1.5 before curves were searched as far
+  // as the slope can carry them: 1.8 then gained 0.2% on the sweep with no new wrong label).
+  double link_tolerance_px = 1.8;
   int min_stripe_samples = 6;         // shorter curves are noise
   double fit_radius_px = 6.0;         // half-length of the stripe pieces fitted at a crossing
   double max_spacing_ratio = 1.5;     // a gap this much wider than the curve's typical one skips a stripe
