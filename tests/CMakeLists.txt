@@ -10,6 +10,13 @@ endif()
 
 # The C and Python samples, built against the installed library only.
 find_package(Python3 COMPONENTS Interpreter)
+# gridlight track on rig-a against the data's board poses, and its errors (needs the shared data).
+if(TARGET gridlight AND Python3_Interpreter_FOUND AND EXISTS ${GRIDLIGHT_DATA_DIR}/procam/rig-a/calibration.yml)
+  add_test(NAME cli_track_poses_real_board_views_and_refuses_bad_input
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_track_test.py $<TARGET_FILE:gridlight>
+                   ${GRIDLIGHT_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_track)
+  set_tests_properties(cli_track_poses_real_board_views_and_refuses_bad_input PROPERTIES TIMEOUT 600)
+endif()
 # Not in sanitizer builds: the samples are plain apps, without the sanitizer runtime the library
 # then needs.
 # The C++ reference: c_minimal's flow through gridlight::Session directly.

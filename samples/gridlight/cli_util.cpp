@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 #include "gridlight/core/error.hpp"
 
@@ -37,6 +38,29 @@ void write_image(const std::string& path, const cv::Mat& image) {
     throw FileError(path, "", std::string("cannot be written: ") + e.what());
   }
   if (!ok) throw FileError(path, "", "cannot be written");
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path tmp = target.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw FileError(path, "", "cannot be opened for writing");
+    out << text;
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw FileError(path, "", "could not be written completely");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw FileError(path, "", "cannot be written (rename failed)");
+  }
 }
 
 }  // namespace gridlight::cli

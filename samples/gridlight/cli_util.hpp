@@ -16,4 +16,8 @@ cv::Mat read_image(const std::string& path, int flags);
 // Writes an image, creating nothing half-way; throws gridlight::FileError on failure.
 void write_image(const std::string& path, const cv::Mat& image);
 
+// Writes `text` to `path` through a temporary file beside it and a rename, so a failure leaves
+// no file (or the previous one) behind; throws gridlight::FileError saying why.
+void write_text_file(const std::string& path, const std::string& text);
+
 }  // namespace gridlight::cli

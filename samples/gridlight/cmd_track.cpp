@@ -4,7 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
-#include <fstream>
+#include <string>
 #include <memory>
 
 #include "cli_util.hpp"
@@ -21,6 +21,7 @@ struct TrackArgs {
   std::string rig, projector, canvas, scan, reference, poses, save_map, load_map;
   bool independent = false;
   bool klt = false;
+  bool smooth = false;
   std::vector<std::string> frames;
 };
 
@@ -34,6 +35,7 @@ int run_track(const TrackArgs& a) {
   SessionOptions options;
   options.tracker.independent = a.independent;
   options.tracker.klt.enabled = a.klt && !a.independent;
+  options.smoothing.enabled = a.smooth && !a.independent;
   Session session(rig, make_pattern(projector, canvas), options);
   if (!a.load_map.empty()) {
     session.set_map(load_surface_map(a.load_map));
@@ -49,27 +51,25 @@ int run_track(const TrackArgs& a) {
   }
   if (!a.save_map.empty()) save_surface_map(a.save_map, session.map());
 
-  std::ofstream out(a.poses);
-  if (!out) throw FileError(a.poses, "", "cannot be opened for writing");
-  out << "frame,state,inliers,rms_px,rx,ry,rz,tx,ty,tz\n";
+  // The CSV is written once every frame is tracked: a frame that cannot be read leaves no file.
+  std::string csv = "frame,state,inliers,rms_px,rx,ry,rz,tx,ty,tz\n";
   int posed = 0;
   for (const std::string& path : a.frames) {
     const FrameResult r = session.track(read_image(path, cv::IMREAD_COLOR));
-    out << path << ',' << to_string(r.state) << ',' << r.inliers << ',' << cv::format("%.4f", r.rms_px);
+    csv += path + ',' + to_string(r.state) + ',' + std::to_string(r.inliers) + ',' + cv::format("%.4f", r.rms_px);
     if (r.has_pose()) {
       ++posed;
       const cv::Vec3d rv = r.cam_from_world->rodrigues(), t = r.cam_from_world->t;
-      out << cv::format(",%.8f,%.8f,%.8f,%.6f,%.6f,%.6f", rv[0], rv[1], rv[2], t[0], t[1], t[2]);
+      csv += cv::format(",%.8f,%.8f,%.8f,%.6f,%.6f,%.6f", rv[0], rv[1], rv[2], t[0], t[1], t[2]);
     } else {
-      out << ",,,,,,";
+      csv += ",,,,,,";
     }
-    out << '\n';
+    csv += '\n';
     std::printf("%s: %s%s%s, %d inliers, %.2f px, %.1f ms\n", path.c_str(), to_string(r.state),
                 r.reason == TrackingReason::kNone ? "" : " (", r.reason == TrackingReason::kNone ? "" :
                 (std::string(to_string(r.reason)) + ")").c_str(), r.inliers, r.rms_px, r.timings.get("total"));
   }
-  out.close();
-  if (!out) throw FileError(a.poses, "", "could not be written completely");
+  write_text_file(a.poses, csv);
   std::printf("posed %d of %zu frames -> %s\n", posed, a.frames.size(), a.poses.c_str());
   return 0;
 }
@@ -86,6 +86,8 @@ const Registration registration("track", [](CLI::App& app) -> std::function<int(
   sub->add_option("--save-map", args->save_map, "write the map (YAML/XML/JSON by extension, .gz allowed)");
   sub->add_flag("--independent", args->independent, "treat every frame on its own (still images, no temporal prior)");
   sub->add_flag("--klt", args->klt, "follow the inliers by KLT between detections (video; ignored with --independent)");
+  sub->add_flag("--smooth", args->smooth,
+                "smooth detection poses, at most one frame of lag (video; ignored with --independent)");
   sub->add_option("--poses", args->poses, "output CSV: frame,state,inliers,rms_px,rx,ry,rz,tx,ty,tz")->required();
   sub->add_option("FRAME", args->frames, "camera frames to track, in order")->required();
   return [args]() { return run_track(*args); };
