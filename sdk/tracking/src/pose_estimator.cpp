@@ -471,6 +471,8 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
   if (inlier_points.size() < 4 || candidates.empty()) return std::nullopt;
   std::vector<int> all(inlier_points.size());
   for (std::size_t k = 0; k < all.size(); ++k) all[k] = static_cast<int>(k);
+  // The twin test's notion of planar; its default when that test is turned off (a turn about the
+  // normal is a symmetry only of a plane, whatever the twin test does).
   const double thickness = options_.planar_thickness_fraction > 0 ? options_.planar_thickness_fraction : 0.15;
   if (!nearly_planar(inlier_points, all, thickness)) return std::nullopt;
   // The inliers' plane (world frame): centroid and normal, and an in-plane basis.
