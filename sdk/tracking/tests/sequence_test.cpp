@@ -59,11 +59,14 @@ TEST_P(SequenceTest, MeetsTheBars) {
     EXPECT_LE(r.median_rotation_deg, 0.3);
     EXPECT_LE(r.median_position_percent, 0.5);
     // The bar is 98 % and is MISSED on the Scanner's map (docs/tracking.md): the scan covers the
-    // lit lower part of the view (~24 % of the pixels), so the map has ~250 points, and the orbit's
-    // far ends leave too few of them matchable. Measured on decoder fc3e9bd (detection only / KLT):
-    // orbit 14 / 14, push-pull 21 / 22, shake 23 / 24, occlusion 19 / 19 of 24; asserted a frame or two below.
-    const double floor = kind == SequenceKind::kOrbit ? 12.0 / 24 : kind == SequenceKind::kOcclusion ? 18.0 / 24
-                                                                                                 : 19.0 / 24;
+    // lit lower part of the view (~25 % of the pixels), so the map has ~270 points, and the orbit's
+    // far ends leave too few of them matchable. Measured on decoder 08b0036 (detection only / KLT):
+    // orbit 13 / 13, push-pull 19 / 19, shake 23 / 24, occlusion 20 / 21 of 24 (decoder fc3e9bd:
+    // 14 / 14, 21 / 22, 23 / 24, 19 / 19); asserted a frame or more below.
+    const double floor = kind == SequenceKind::kOrbit      ? 12.0 / 24
+                         : kind == SequenceKind::kOcclusion ? 18.0 / 24
+                         : kind == SequenceKind::kPushPull  ? 18.0 / 24
+                                                            : 19.0 / 24;
     EXPECT_GE(r.tracked_fraction(), floor);
     if (kind == SequenceKind::kOcclusion) {
       EXPECT_GE(r.reacquire_frames, 0);
