@@ -188,6 +188,40 @@ bool nearly_planar(const std::vector<cv::Point3f>& points, const std::vector<int
   return smallest <= fraction * fraction * largest;
 }
 
+// Frame keypoints bucketed on a grid of radius-sized cells, so that the keypoints within the
+// radius of a point are found by looking at the 3x3 cells around it.
+class KeypointGrid {
+ public:
+  KeypointGrid(const std::vector<cv::KeyPoint>& keypoints, const cv::Size& image, double radius)
+      : keypoints_(keypoints), r_(radius), r2_(radius * radius),
+        gw_(static_cast<int>(image.width / radius) + 1), gh_(static_cast<int>(image.height / radius) + 1),
+        cells_(static_cast<std::size_t>(gw_) * gh_) {
+    for (std::size_t i = 0; i < keypoints.size(); ++i) {
+      const int cx = static_cast<int>(keypoints[i].pt.x / r_), cy = static_cast<int>(keypoints[i].pt.y / r_);
+      if (cx >= 0 && cy >= 0 && cx < gw_ && cy < gh_) cells_[cy * gw_ + cx].push_back(static_cast<int>(i));
+    }
+  }
+  // Calls visit(i) for each keypoint i within the radius of p, until it returns true.
+  template <typename Visit>
+  void near(const cv::Point2f& p, Visit&& visit) const {
+    const int cx = static_cast<int>(p.x / r_), cy = static_cast<int>(p.y / r_);
+    for (int y = std::max(0, cy - 1); y <= std::min(gh_ - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(gw_ - 1, cx + 1); ++x) {
+        for (int i : cells_[y * gw_ + x]) {
+          const double dx = keypoints_[i].pt.x - p.x, dy = keypoints_[i].pt.y - p.y;
+          if (dx * dx + dy * dy <= r2_ && visit(i)) return;
+        }
+      }
+    }
+  }
+
+ private:
+  const std::vector<cv::KeyPoint>& keypoints_;
+  double r_, r2_;
+  int gw_, gh_;
+  std::vector<std::vector<int>> cells_;
+};
+
 }  // namespace
 
 TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
@@ -362,41 +396,27 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<
   std::vector<cv::Point2f> projected;
   cv::projectPoints(map.points, cam_from_world.rodrigues(), cam_from_world.t, K_of(map.camera),
                     map.camera.distortion_mat(), projected);
-  // Frame keypoints bucketed on a grid of radius-sized cells: each map point looks at 3x3 cells.
-  const double r = options_.guided_radius_px, r2 = r * r;
   const cv::Size image = map.camera.image_size;
-  const int gw = static_cast<int>(image.width / r) + 1, gh = static_cast<int>(image.height / r) + 1;
-  std::vector<std::vector<int>> cells(static_cast<std::size_t>(gw) * gh);
-  for (std::size_t i = 0; i < keypoints.size(); ++i) {
-    const int cx = static_cast<int>(keypoints[i].pt.x / r), cy = static_cast<int>(keypoints[i].pt.y / r);
-    if (cx >= 0 && cy >= 0 && cx < gw && cy < gh) cells[cy * gw + cx].push_back(static_cast<int>(i));
-  }
+  const KeypointGrid grid(keypoints, image, options_.guided_radius_px);
   std::vector<Match> out;
   for (std::size_t j = 0; j < projected.size(); ++j) {
     const cv::Vec3d pc = cam_from_world.apply(cv::Vec3d(map.points[j].x, map.points[j].y, map.points[j].z));
     const cv::Point2f& p = projected[j];
     if (!(pc[2] > 0) || p.x < 0 || p.y < 0 || p.x >= image.width || p.y >= image.height) continue;
-    const int cx = static_cast<int>(p.x / r), cy = static_cast<int>(p.y / r);
     float best = 1e30f, second = 1e30f;
     int best_i = -1;
-    for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1); ++y) {
-      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1); ++x) {
-        for (int i : cells[y * gw + x]) {
-          const cv::KeyPoint& kp = keypoints[i];
-          const double dx = kp.pt.x - p.x, dy = kp.pt.y - p.y;
-          if (dx * dx + dy * dy > r2) continue;
-          if (options_.laplacian_sign_culling && sign_bucket(kp) != sign_bucket(map.keypoints[j])) continue;
-          const float d = static_cast<float>(cv::norm(descriptors.row(i), map.descriptors.row(static_cast<int>(j)), norm_));
-          if (d < best) {
-            second = best;
-            best = d;
-            best_i = i;
-          } else if (d < second) {
-            second = d;
-          }
-        }
+    grid.near(p, [&](int i) {
+      if (options_.laplacian_sign_culling && sign_bucket(keypoints[i]) != sign_bucket(map.keypoints[j])) return false;
+      const float d = static_cast<float>(cv::norm(descriptors.row(i), map.descriptors.row(static_cast<int>(j)), norm_));
+      if (d < best) {
+        second = best;
+        best = d;
+        best_i = i;
+      } else if (d < second) {
+        second = d;
       }
-    }
+      return false;
+    });
     if (best_i < 0 || best > max_distance || !(best < options_.guided_ratio * second || second == 1e30f)) continue;
     out.push_back({best_i, static_cast<int>(j), best});
   }
@@ -422,14 +442,9 @@ PoseEstimator::Evidence PoseEstimator::evidence(const std::vector<cv::KeyPoint>&
   std::vector<cv::Point2f> projected;
   cv::projectPoints(map.points, cam_from_world.rodrigues(), cam_from_world.t, K_of(map.camera),
                     map.camera.distortion_mat(), projected);
-  const double r = options_.evidence_radius_px, r2 = r * r;
+  const double r = options_.evidence_radius_px;
   const cv::Size image = map.camera.image_size;
-  const int gw = static_cast<int>(image.width / r) + 1, gh = static_cast<int>(image.height / r) + 1;
-  std::vector<std::vector<int>> cells(static_cast<std::size_t>(gw) * gh);
-  for (std::size_t i = 0; i < keypoints.size(); ++i) {
-    const int cx = static_cast<int>(keypoints[i].pt.x / r), cy = static_cast<int>(keypoints[i].pt.y / r);
-    if (cx >= 0 && cy >= 0 && cx < gw && cy < gh) cells[cy * gw + cx].push_back(static_cast<int>(i));
-  }
+  const KeypointGrid grid(keypoints, image, r);
   Evidence out;
   if (explained) explained->assign(projected.size(), 0);
   for (std::size_t j = 0; j < projected.size(); ++j) {
@@ -439,20 +454,11 @@ PoseEstimator::Evidence PoseEstimator::evidence(const std::vector<cv::KeyPoint>&
     if (!(pc[2] > 0) || p.x < r || p.y < r || p.x >= image.width - r || p.y >= image.height - r) continue;
     ++out.in_view;
     if (explained) (*explained)[j] = 1;
-    const int cx = static_cast<int>(p.x / r), cy = static_cast<int>(p.y / r);
     bool found = false;
-    for (int y = std::max(0, cy - 1); y <= std::min(gh - 1, cy + 1) && !found; ++y) {
-      for (int x = std::max(0, cx - 1); x <= std::min(gw - 1, cx + 1) && !found; ++x) {
-        for (int i : cells[y * gw + x]) {
-          const cv::KeyPoint& kp = keypoints[i];
-          const double dx = kp.pt.x - p.x, dy = kp.pt.y - p.y;
-          if (dx * dx + dy * dy > r2) continue;
-          if (options_.laplacian_sign_culling && sign_bucket(kp) != sign_bucket(map.keypoints[j])) continue;
-          found = true;
-          break;
-        }
-      }
-    }
+    grid.near(p, [&](int i) {
+      found = !options_.laplacian_sign_culling || sign_bucket(keypoints[i]) == sign_bucket(map.keypoints[j]);
+      return found;
+    });
     out.explained += found;
     if (explained && found) (*explained)[j] = 2;
   }
