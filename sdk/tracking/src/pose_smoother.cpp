@@ -45,9 +45,9 @@ PoseSmoother::PoseSmoother(PoseSmoothingOptions options) : options_(options) { o
 void PoseSmoother::reset() { state_.reset(); }
 
 RigidTransform PoseSmoother::pass_through(const RigidTransform& measured_cam_from_world) {
-  const cv::Matx33d measured_R = measured_cam_from_world.R.t();
-  const cv::Vec3d measured_centre = measured_cam_from_world.target_origin_in_source();
-  advance(measured_R, measured_centre, measured_R, measured_centre);
+  // world_from_cam: R is the camera's orientation, t its centre.
+  const RigidTransform measured = measured_cam_from_world.inverse();
+  advance(measured.R, measured.t, measured.R, measured.t);
   return measured_cam_from_world;
 }
 
@@ -72,9 +72,10 @@ RigidTransform PoseSmoother::update(const RigidTransform& measured_cam_from_worl
   if (!(scene_distance > 0.0) || !std::isfinite(scene_distance)) {
     throw InvalidArgument("pose smoothing: scene_distance must be finite and > 0");
   }
-  const cv::Matx33d measured_R = measured_cam_from_world.R.t();
-  const cv::Vec3d measured_centre = measured_cam_from_world.target_origin_in_source();
   if (!state_) return pass_through(measured_cam_from_world);
+  const RigidTransform world_from_cam = measured_cam_from_world.inverse();
+  const cv::Matx33d& measured_R = world_from_cam.R;
+  const cv::Vec3d& measured_centre = world_from_cam.t;
   const State& s = *state_;
   const cv::Matx33d predicted_R = rotation_from_rodrigues(s.angular_step) * s.world_R_cam;
   const cv::Vec3d predicted_centre = s.centre + s.centre_step;
@@ -95,11 +96,7 @@ RigidTransform PoseSmoother::update(const RigidTransform& measured_cam_from_worl
   out_centre = clamp_toward(out_centre, measured_centre, cv::norm(measured_centre - s.measured_centre));
 
   advance(out_R, out_centre, measured_R, measured_centre);
-
-  RigidTransform cam_from_world;
-  cam_from_world.R = out_R.t();
-  cam_from_world.t = -(cam_from_world.R * out_centre);
-  return cam_from_world;
+  return RigidTransform{out_R, out_centre}.inverse();
 }
 
 }  // namespace gridlight

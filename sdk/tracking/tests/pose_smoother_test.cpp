@@ -18,11 +18,7 @@ constexpr double kDistance = 1000.0;  // camera to scene, mm
 
 // Camera at `centre` (world) looking along +z, turned by `yaw` about the world's y axis.
 RigidTransform camera_at(const cv::Vec3d& centre, double yaw) {
-  const cv::Matx33d world_R_cam = rotation_from_rodrigues({0, yaw, 0});
-  RigidTransform cam_from_world;
-  cam_from_world.R = world_R_cam.t();
-  cam_from_world.t = -(cam_from_world.R * centre);
-  return cam_from_world;
+  return RigidTransform{rotation_from_rodrigues({0, yaw, 0}), centre}.inverse();
 }
 
 double rotation_error_deg(const RigidTransform& a, const RigidTransform& b) {
@@ -38,11 +34,8 @@ RigidTransform noisy(const RigidTransform& truth, double rot_deg, double pos_mm,
   cv::Vec3d dr, dc;
   for (int k = 0; k < 3; ++k) dr[k] = n(rng) * rot_deg * kDeg;
   for (int k = 0; k < 3; ++k) dc[k] = n(rng) * pos_mm;
-  const cv::Matx33d world_R_cam = rotation_from_rodrigues(dr) * truth.R.t();
-  RigidTransform out;
-  out.R = world_R_cam.t();
-  out.t = -(out.R * (truth.target_origin_in_source() + dc));
-  return out;
+  const RigidTransform world_from_cam = truth.inverse();
+  return RigidTransform{rotation_from_rodrigues(dr) * world_from_cam.R, world_from_cam.t + dc}.inverse();
 }
 
 PoseSmoothingOptions enabled() {
