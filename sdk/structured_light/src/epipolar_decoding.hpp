@@ -21,6 +21,18 @@ struct EpipolarDecodingParams {
   double max_current_share = 0.3;  // a decoded set is re-decoded only when its offset has less
   double min_colour_agreement = 0.5;  // the set's own colours must mostly agree at the new offset
   int rounds = 2;
+  // Islands (stripe sets of both families crossing each other, none decoded) are decoded jointly
+  // when `islands` is set. An island needs this many crossings, this share of them on their
+  // epipolar lines, this many colour-labelled stripes, and its labels must make the chosen
+  // offsets this much likelier (natural log) than any other offsets the lines allow, a label
+  // being read right with probability `island_colour_reliability`.
+  bool islands = true;
+  double island_min_labelled_share = 0.5;  // of all crossings, labelled before islands are tried
+  int island_min_crossings = 3;
+  double island_min_line_share = 0.9;
+  int island_min_colours = 4;
+  double island_colour_reliability = 0.85;
+  double island_min_log_ratio = 4.6;  // 100 : 1
 };
 
 // The colour code alone fixes a set's offset from 4+ stripes and can pick a wrong one when

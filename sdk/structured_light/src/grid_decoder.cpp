@@ -191,6 +191,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   if (rig && options.epipolar_decoding) {
     detail::EpipolarDecodingParams ep;
     ep.max_epipolar_px = options.max_epipolar_px;
+    ep.islands = options.island_decoding;
     detail::decode_with_epipolar(vcurves, hcurves, topo.crossings, cross_u, prj_u, fundamental, expected_cols, expected_rows,
                                  ep, col_of, row_of);
     timer.lap(result.timings, "epipolar decoding");

@@ -53,6 +53,27 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
   }
 }
 
+// The default scene leaves an island of stripes on the bunny's flank that neither the colour
+// code (too few stripes) nor the family-wise epipolar decoding (no decoded partner) can label;
+// decoding it jointly through its crossings' epipolar lines recovers it without a wrong label.
+TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
+  const LoadedRig rig = sim::default_rig();
+  const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
+  const cv::Mat image = render_pattern(pattern);
+  const sim::Scene scene = sim::parse_scene(sim::default_scene_text(), "default scene", GRIDLIGHT_DATA_DIR).scene;
+  const sim::VirtualRig vr(rig.rig, scene, synthetic::realistic(1));
+  const sim::RenderedFrame frame = vr.render(image, {}, 0);
+  ScanOptions without;
+  without.decoder.island_decoding = false;
+  const synthetic::TruthScore off = synthetic::score(Scanner(pattern, rig.rig, without).scan(frame.image), frame, pattern);
+  const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
+  std::printf("islands off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
+              off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
+  // Measured: 311 -> 318 found of 338 (GCC Release), the same wrong labels.
+  EXPECT_GE(on.visible_decoded, off.visible_decoded + 5);
+  EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
+}
+
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,
 // albedo, ambient light, noise and blur), pooled: the figure the 97% bar is about, pinned at the
 // level reached (docs/structured_light.md: 94.8% over all 20; the bar is missed).

@@ -81,6 +81,12 @@ struct GridDecoderOptions {
   // re-decode sets whose offset most of their crossings' epipolar lines contradict, at the offset
   // those lines agree on (when the set's own colours do not contradict it).
   bool epipolar_decoding = true;
+  // Rig only, with epipolar_decoding: islands, stripe sets of both families that cross each other
+  // but none of which could be decoded (too few stripes for the code, no link to a decoded set),
+  // are decoded together: each crossing's epipolar line ties the offsets of its two sets, and the
+  // island's colours must make one choice of offsets 100 times likelier than any other the lines
+  // allow. Stripes placed from a single crossing whose own colour disagrees stay undecoded.
+  bool island_decoding = true;
   // Rig only: a crossing left unlabelled (its stripe got no index, or an index that lost to
   // another claim or to the epipolar test) takes the label its decoded grid neighbours imply,
   // when they agree, the label is free, on its epipolar line (the labels one stripe off are not)
