@@ -274,8 +274,10 @@ std::vector<StripeNode> nodes_on_labelled_stripes(const std::vector<StripeCurve>
       if (occupied) continue;
       cv::Point2d p;
       if (!cam_point(cd.family, cd.curve, t, cd.step, p)) continue;
-      // Inside the outermost pixel centres: callers round node positions to index the frame.
-      if (!(p.x >= 0.0 && p.y >= 0.0 && p.x <= frame_size.width - 1.0 && p.y <= frame_size.height - 1.0)) continue;
+      // Inside the frame's pixels: callers round node positions to index the frame, and a node
+      // on the outermost pixels (its other stripe cut by the border) rounds onto them.
+      const double w = frame_size.width - 0.5, h = frame_size.height - 0.5;
+      if (!(p.x > -0.5 && p.y > -0.5 && p.x < w && p.y < h)) continue;
       found.push_back({p, cd.col, cd.row, 0.0});
       found_from.push_back(cd);
     }
