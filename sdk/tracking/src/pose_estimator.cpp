@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cfloat>
 #include <climits>
 #include <cstdint>
 #include <limits>
@@ -41,6 +42,24 @@ void PoseEstimatorOptions::check() const {
   if (!(guided_radius_px > 0)) throw InvalidArgument("pose: guided_radius_px must be > 0");
   if (!(guided_ratio > 0 && guided_ratio <= 1)) throw InvalidArgument("pose: guided_ratio must be in (0, 1]");
   if (!(guided_distance_factor > 0)) throw InvalidArgument("pose: guided_distance_factor must be > 0");
+  if (guided_rounds < 1 || guided_rounds > 8) throw InvalidArgument("pose: guided_rounds must be in [1, 8]");
+  if (weak_seed_inliers < 4 || weak_seed_inliers > min_inliers) {
+    throw InvalidArgument("pose: weak_seed_inliers must be in [4, min_inliers]");
+  }
+  if (!(weak_seed_spread_fraction >= 0 && weak_seed_spread_fraction < 1)) {
+    throw InvalidArgument("pose: weak_seed_spread_fraction must be in [0, 1)");
+  }
+  if (!(weak_radius_base_px > 0)) throw InvalidArgument("pose: weak_radius_base_px must be > 0");
+  if (!(weak_radius_sigmas >= 0)) throw InvalidArgument("pose: weak_radius_sigmas must be >= 0");
+  if (!(weak_radius_max_px >= weak_radius_base_px && weak_radius_max_px <= 64)) {
+    throw InvalidArgument("pose: weak_radius_max_px must be in [weak_radius_base_px, 64]");
+  }
+  if (weak_rounds < 1 || weak_rounds > 8) throw InvalidArgument("pose: weak_rounds must be in [1, 8]");
+  if (weak_min_inliers < min_inliers) throw InvalidArgument("pose: weak_min_inliers must be >= min_inliers");
+  if (!(weak_seed_kept_fraction >= 0 && weak_seed_kept_fraction <= 1)) {
+    throw InvalidArgument("pose: weak_seed_kept_fraction must be in [0, 1]");
+  }
+  if (lm_iterations < 1 || lm_iterations > 1000) throw InvalidArgument("pose: lm_iterations must be in [1, 1000]");
   if (!(rival_sigmas >= 0)) throw InvalidArgument("pose: rival_sigmas must be >= 0");
   if (!(evidence_radius_px > 0)) throw InvalidArgument("pose: evidence_radius_px must be > 0");
   if (rival_k < 1 || rival_k > 64) throw InvalidArgument("pose: rival_k must be in [1, 64]");
@@ -49,6 +68,10 @@ void PoseEstimatorOptions::check() const {
 namespace {
 
 cv::Mat K_of(const CameraIntrinsics& c) { return cv::Mat(c.K(), true); }
+
+cv::TermCriteria lm_criteria(int iterations) {
+  return cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, iterations, FLT_EPSILON);
+}
 
 int sign_bucket(const cv::KeyPoint& kp) { return kp.class_id > 0 ? 1 : 0; }
 
@@ -74,7 +97,8 @@ std::vector<double> residuals(const std::vector<cv::Point3f>& points, const std:
 }  // namespace
 
 RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
-                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px) {
+                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px,
+                        int lm_iterations) {
   RefinedPose out;
   out.cam_from_world = cam_from_world;
   // Two rounds: the first refinement may pull in or push out points near the threshold.
@@ -90,7 +114,7 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
     }
     if (in_points.size() < 4) break;
     cv::Mat rvec(out.cam_from_world.rodrigues()), tvec(out.cam_from_world.t);
-    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvec, tvec);
+    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvec, tvec, lm_criteria(lm_iterations));
     out.cam_from_world = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
   }
   const std::vector<double> r = residuals(points, pixels, camera, out.cam_from_world);
@@ -204,12 +228,18 @@ class KeypointGrid {
   // Calls visit(i) for each keypoint i within the radius of p, until it returns true.
   template <typename Visit>
   void near(const cv::Point2f& p, Visit&& visit) const {
-    const int cx = static_cast<int>(p.x / r_), cy = static_cast<int>(p.y / r_);
+    near_within(p, r2_, visit);
+  }
+  // The same within a smaller radius (squared; at most the grid's).
+  template <typename Visit>
+  void near_within(const cv::Point2f& p, double r2, Visit&& visit) const {
+    if (!(p.x >= -r_ && p.y >= -r_ && p.x < (gw_ + 1) * r_ && p.y < (gh_ + 1) * r_)) return;
+    const int cx = static_cast<int>(std::floor(p.x / r_)), cy = static_cast<int>(std::floor(p.y / r_));
     for (int y = std::max(0, cy - 1); y <= std::min(gh_ - 1, cy + 1); ++y) {
       for (int x = std::max(0, cx - 1); x <= std::min(gw_ - 1, cx + 1); ++x) {
         for (int i : cells_[y * gw_ + x]) {
           const double dx = keypoints_[i].pt.x - p.x, dy = keypoints_[i].pt.y - p.y;
-          if (dx * dx + dy * dy <= r2_ && visit(i)) return;
+          if (dx * dx + dy * dy <= r2 && visit(i)) return;
         }
       }
     }
@@ -276,7 +306,7 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
     cv::Mat r = rvecs[k].clone(), t = tvecs[k].clone();
     r.convertTo(r, CV_64F);
     t.convertTo(t, CV_64F);
-    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), r, t);
+    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), r, t, lm_criteria(o.lm_iterations));
     const RigidTransform c = RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t));
     candidates.emplace_back(rms_of(c), c);
   }
@@ -291,7 +321,7 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
     break;
   }
   if (rotation_angle_between(best.R, pose.cam_from_world.R) > 1e-9 || cv::norm(best.t - pose.cam_from_world.t) > 1e-9) {
-    pose = refine_pose(points, pixels, camera, best, o.ransac_threshold_px);
+    pose = refine_pose(points, pixels, camera, best, o.ransac_threshold_px, o.lm_iterations);
   }
   return TrackingReason::kNone;
 }
@@ -433,6 +463,141 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<
     }
   }
   return unique;
+}
+
+std::vector<PoseEstimator::Match> PoseEstimator::guided_match_radii(const std::vector<cv::KeyPoint>& keypoints,
+                                                                   const cv::Mat& descriptors,
+                                                                   const RigidTransform& cam_from_world,
+                                                                   const std::vector<cv::Point2f>& projected,
+                                                                   const std::vector<double>& radius, double max_radius,
+                                                                   float max_distance) const {
+  const SurfaceMap& map = *map_;
+  const cv::Size image = map.camera.image_size;
+  const KeypointGrid grid(keypoints, image, max_radius);
+  std::vector<Match> out;
+  for (std::size_t j = 0; j < projected.size(); ++j) {
+    if (!(radius[j] > 0)) continue;
+    const cv::Vec3d pc = cam_from_world.apply(cv::Vec3d(map.points[j].x, map.points[j].y, map.points[j].z));
+    const cv::Point2f& p = projected[j];
+    if (!(pc[2] > 0) || p.x < 0 || p.y < 0 || p.x >= image.width || p.y >= image.height) continue;
+    // The ratio is taken among the local candidates of the map point's sign: a checkerboard corner
+    // has look-alikes all over the board, but rarely a second one within a few pixels.
+    float best = 1e30f, second = 1e30f;
+    int best_i = -1;
+    grid.near_within(p, radius[j] * radius[j], [&](int i) {
+      if (options_.laplacian_sign_culling && sign_bucket(keypoints[i]) != sign_bucket(map.keypoints[j])) return false;
+      const float d = static_cast<float>(cv::norm(descriptors.row(i), map.descriptors.row(static_cast<int>(j)), norm_));
+      if (d < best) {
+        second = best;
+        best = d;
+        best_i = i;
+      } else if (d < second) {
+        second = d;
+      }
+      return false;
+    });
+    if (best_i < 0 || best > max_distance || !(best < options_.guided_ratio * second || second == 1e30f)) continue;
+    out.push_back({best_i, static_cast<int>(j), best});
+  }
+  // A frame keypoint serves one map point: the closest in descriptor.
+  std::unordered_map<int, std::size_t> by_frame;
+  std::vector<Match> unique;
+  for (const Match& m : out) {
+    auto it = by_frame.find(m.frame);
+    if (it == by_frame.end()) {
+      by_frame[m.frame] = unique.size();
+      unique.push_back(m);
+    } else if (m.distance < unique[it->second].distance) {
+      unique[it->second] = m;
+    }
+  }
+  return unique;
+}
+
+PoseEstimator::WeakSeedPose PoseEstimator::weak_seed_pose(const std::vector<cv::KeyPoint>& keypoints,
+                                                          const cv::Mat& descriptors, const RefinedPose& seed,
+                                                          const std::vector<cv::Point3f>& seed_points,
+                                                          const std::vector<cv::Point2f>& seed_pixels,
+                                                          float max_distance) const {
+  const SurfaceMap& map = *map_;
+  WeakSeedPose out;
+  RigidTransform pose = seed.cam_from_world;
+  // The pose's covariance from the points it stands on, at their own RMS (no less than half a
+  // pixel: five points can fit a wrong pose to 0.1 px).
+  std::vector<cv::Point3f> basis_points = seed_points;
+  double noise_px = std::max(seed.rms_px, 0.5);
+  const double max_r = options_.weak_radius_max_px;
+  for (int round = 0; round < options_.weak_rounds; ++round) {
+    cv::Mat covariance;
+    {
+      std::vector<cv::Point2f> proj;
+      cv::Mat jacobian;
+      cv::projectPoints(basis_points, pose.rodrigues(), pose.t, K_of(map.camera), map.camera.distortion_mat(), proj,
+                        jacobian);
+      const cv::Mat J = jacobian.colRange(0, 6);
+      if (cv::invert(J.t() * J, covariance, cv::DECOMP_SVD) < 1e-12) return out;
+      covariance *= noise_px * noise_px;
+    }
+    std::vector<cv::Point2f> projected;
+    cv::Mat jacobian;
+    cv::projectPoints(map.points, pose.rodrigues(), pose.t, K_of(map.camera), map.camera.distortion_mat(), projected,
+                      jacobian);
+    std::vector<double> radius(projected.size(), 0.0);
+    for (std::size_t j = 0; j < projected.size(); ++j) {
+      const cv::Mat Jj = jacobian(cv::Rect(0, 2 * static_cast<int>(j), 6, 2));
+      const cv::Mat S = Jj * covariance * Jj.t();
+      const double a = S.at<double>(0, 0), b = S.at<double>(0, 1), d = S.at<double>(1, 1);
+      const double largest = 0.5 * (a + d) + std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+      const double r = options_.weak_radius_base_px + options_.weak_radius_sigmas * std::sqrt(std::max(0.0, largest));
+      // Beyond the cap the seed does not say where the point is; matching there is guessing.
+      radius[j] = std::isfinite(r) && r <= max_r ? r : 0.0;
+    }
+    std::vector<Match> guided =
+        guided_match_radii(keypoints, descriptors, pose, projected, radius, max_r, max_distance);
+    out.guided = static_cast<int>(guided.size());
+    if (static_cast<int>(guided.size()) < options_.weak_min_inliers) return out;
+    std::vector<cv::Point3f> g_points;
+    std::vector<cv::Point2f> g_pixels;
+    for (const Match& m : guided) {
+      g_points.push_back(map.points[m.map]);
+      g_pixels.push_back(keypoints[m.frame].pt);
+    }
+    // RANSAC again: the guided matches near a seed that is a little off hold wrong neighbours,
+    // which LM alone would average in. Starting from the seed keeps it local.
+    cv::Mat rvec(pose.rodrigues()), tvec(pose.t), inliers;
+    bool found = false;
+    try {
+      found = cv::solvePnPRansac(g_points, g_pixels, K_of(map.camera), map.camera.distortion_mat(), rvec, tvec, true,
+                                 options_.ransac_iterations, static_cast<float>(options_.ransac_threshold_px),
+                                 options_.ransac_confidence, inliers, solver_flag(options_.solver));
+    } catch (const cv::Exception&) {
+      found = false;
+    }
+    RigidTransform start = pose;
+    if (found && cv::checkRange(rvec) && cv::checkRange(tvec)) {
+      start = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
+    }
+    RefinedPose refined = refine_pose(g_points, g_pixels, map.camera, start,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
+    const RefinedPose from_seed = refine_pose(g_points, g_pixels, map.camera, pose,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
+    if (from_seed.inliers.size() > refined.inliers.size()) refined = from_seed;
+    if (static_cast<int>(refined.inliers.size()) < options_.weak_min_inliers) return out;
+    pose = refined.cam_from_world;
+    noise_px = std::max(refined.rms_px, 0.5);
+    basis_points.clear();
+    for (int i : refined.inliers) basis_points.push_back(g_points[i]);
+    out.pose = std::move(refined);
+    out.matches = std::move(guided);
+    out.points = std::move(g_points);
+    out.pixels = std::move(g_pixels);
+  }
+  // The guided pose must still be the seed's: most seed inliers stay inliers (a seed of five may
+  // hold one wrong match, which the right pose drops).
+  const std::vector<double> r = residuals(seed_points, seed_pixels, map.camera, out.pose.cam_from_world);
+  const auto kept = std::count_if(r.begin(), r.end(), [&](double x) { return x < options_.ransac_threshold_px; });
+  out.kept = static_cast<double>(kept) >= options_.weak_seed_kept_fraction * static_cast<double>(r.size());
+  return out;
 }
 
 PoseEstimator::Evidence PoseEstimator::evidence(const std::vector<cv::KeyPoint>& keypoints,
@@ -591,7 +756,8 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     const cv::Matx33d turn_R = rotation_from_rodrigues(n * angle);
     const cv::Vec3d shift3 = mean_shift[0] * u + mean_shift[1] * v;
     const RigidTransform motion{turn_R, c + turn_R * (shift3 - c)};
-    RefinedPose rival = refine_pose(r_points, r_pixels, map.camera, winner * motion, options_.ransac_threshold_px);
+    RefinedPose rival = refine_pose(r_points, r_pixels, map.camera, winner * motion,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
     if (static_cast<int>(rival.inliers.size()) < options_.seed_inliers) continue;
     const std::vector<Match> guided = guided_match(keypoints, descriptors, rival.cam_from_world, max_distance);
     if (guided.size() >= 4) {
@@ -601,7 +767,8 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
         g_points.push_back(map.points[m.map]);
         g_pixels.push_back(keypoints[m.frame].pt);
       }
-      RefinedPose g = refine_pose(g_points, g_pixels, map.camera, rival.cam_from_world, options_.ransac_threshold_px);
+      RefinedPose g = refine_pose(g_points, g_pixels, map.camera, rival.cam_from_world,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
       if (g.inliers.size() > rival.inliers.size()) rival = std::move(g);
     }
     // A rival that converged back onto the winner is the winner.
@@ -681,8 +848,10 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   if (trace) {
     for (const Match& m : matches) trace->matches.emplace_back(m.frame, m.map);
   }
-  // With candidate support a seed needs fewer matches than a pose; the count is checked below.
-  const int needed = options_.candidate_k > 0 ? options_.seed_inliers : options_.min_matches;
+  // With candidate support or a weak seed, a seed needs fewer matches than a pose; the count is
+  // checked below.
+  int needed = options_.candidate_k > 0 ? options_.seed_inliers : options_.min_matches;
+  if (options_.weak_seed_guided) needed = std::min(needed, options_.weak_seed_inliers);
   if (est.matches < needed) {
     est.reason = TrackingReason::kTooFewMatches;
     return est;
@@ -712,7 +881,8 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     return est;
   }
   const RigidTransform initial = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
-  RefinedPose refined = refine_pose(points, pixels, map_->camera, initial, options_.ransac_threshold_px);
+  RefinedPose refined = refine_pose(points, pixels, map_->camera, initial,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
   timer.lap(est.timings, "pnp");
   if (trace) trace->refined_inliers = refined.inliers;
   std::vector<Match> final_matches = matches;
@@ -740,7 +910,8 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
         s_points.push_back(map_->points[m.map]);
         s_pixels.push_back(keypoints[m.frame].pt);
       }
-      RefinedPose s = refine_pose(s_points, s_pixels, map_->camera, pose, options_.ransac_threshold_px);
+      RefinedPose s = refine_pose(s_points, s_pixels, map_->camera, pose,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
       pose = s.cam_from_world;
       // The support must agree with the seed it grew from: every seed inlier stays one.
       const std::vector<double> seed_r = residuals(seed_points, seed_pixels, map_->camera, pose);
@@ -758,17 +929,85 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     }
     timer.lap(est.timings, "support");
   }
+  // Step 2c. Unlike step 3b this creates support, so its seed must hold together (LM kept every
+  // RANSAC inlier) and be spread out, and the guided pose must keep the seed and gather many
+  // inliers; then everything after (twin, verdict, rivals) judges it like any other pose.
+  bool from_weak_seed = false;
+  const bool regular_fails =
+      static_cast<int>(refined.inliers.size()) < options_.min_inliers ||
+      static_cast<double>(refined.inliers.size()) < options_.min_refined_fraction * inliers.rows;
+  if (options_.weak_seed_guided && !from_candidates && regular_fails && inliers.rows >= options_.weak_seed_inliers) {
+    // The seed: the refined RANSAC pose when LM kept every RANSAC inlier. Otherwise the RANSAC
+    // inliers are solved again by SQPnP: cv::solvePnPRansac finishes the P3P/AP3P winner with
+    // EPnP on its inliers, which on a planar handful can land far off (30 RANSAC inliers, 2 left
+    // after LM, on the rig-a warps). A seed that still loses inliers is no seed.
+    RefinedPose seed = refined;
+    if (options_.weak_seed_resolve && seed.inliers.size() < static_cast<std::size_t>(inliers.rows)) {
+      std::vector<cv::Point3f> r_points;
+      std::vector<cv::Point2f> r_pixels;
+      for (int k = 0; k < inliers.rows; ++k) {
+        r_points.push_back(points[inliers.at<int>(k)]);
+        r_pixels.push_back(pixels[inliers.at<int>(k)]);
+      }
+      cv::Mat r, t;
+      bool solved = false;
+      try {
+        solved = cv::solvePnP(r_points, r_pixels, K_of(map_->camera), map_->camera.distortion_mat(), r, t, false,
+                              cv::SOLVEPNP_SQPNP) &&
+                 cv::checkRange(r) && cv::checkRange(t);
+      } catch (const cv::Exception&) {
+        solved = false;
+      }
+      if (solved) {
+        seed = refine_pose(points, pixels, map_->camera, RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t)),
+                           options_.ransac_threshold_px, options_.lm_iterations);
+      }
+    }
+    std::vector<cv::Point3f> seed_points;
+    std::vector<cv::Point2f> seed_pixels;
+    std::vector<float> seed_distance;
+    float min_x = 1e30f, min_y = 1e30f, max_x = -1e30f, max_y = -1e30f;
+    for (int i : seed.inliers) {
+      seed_points.push_back(points[i]);
+      seed_pixels.push_back(pixels[i]);
+      seed_distance.push_back(matches[i].distance);
+      min_x = std::min(min_x, pixels[i].x), max_x = std::max(max_x, pixels[i].x);
+      min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
+    }
+    const bool seed_holds_together = seed.inliers.size() >= static_cast<std::size_t>(inliers.rows);
+    const double side =
+        options_.weak_seed_spread_fraction * std::min(map_->camera.image_size.width, map_->camera.image_size.height);
+    if (seed_holds_together && max_x - min_x >= side && max_y - min_y >= side) {
+      est.weak_seed_tried = true;
+      est.weak_seed_inliers = static_cast<int>(seed.inliers.size());
+      if (trace) trace->weak_seed = seed.cam_from_world;
+      std::nth_element(seed_distance.begin(), seed_distance.begin() + seed_distance.size() / 2, seed_distance.end());
+      const float cap = static_cast<float>(options_.guided_distance_factor) * seed_distance[seed_distance.size() / 2];
+      WeakSeedPose weak = weak_seed_pose(keypoints, descriptors, seed, seed_points, seed_pixels, cap);
+      est.weak_guided_matches = weak.guided;
+      if (weak.kept) {
+        refined = std::move(weak.pose);
+        points = std::move(weak.points);
+        pixels = std::move(weak.pixels);
+        final_matches = std::move(weak.matches);
+        from_weak_seed = true;
+        est.weak_seed_kept = true;
+        if (trace) trace->weak_seed_kept = true;
+      }
+    }
+    timer.lap(est.timings, "weak");
+  }
   // Guided matching may add support, never create it: on repetitive texture (a checkerboard) a
   // wrong pose from a handful of ratio-test inliers collects plenty of aliased guided matches.
-  const bool refinement_holds =
-      from_candidates || static_cast<double>(refined.inliers.size()) >= options_.min_refined_fraction * inliers.rows;
+  const bool refinement_holds = from_candidates || from_weak_seed ||
+                                static_cast<double>(refined.inliers.size()) >= options_.min_refined_fraction * inliers.rows;
   if (static_cast<int>(refined.inliers.size()) < options_.min_inliers || !refinement_holds) {
     est.inliers = static_cast<int>(refined.inliers.size());
     est.rms_px = refined.rms_px;
     est.reason = TrackingReason::kTooFewInliers;
     return est;
   }
-  if (!from_candidates && est.matches < options_.min_matches) {
+  if (!from_candidates && !from_weak_seed && est.matches < options_.min_matches) {
     est.reason = TrackingReason::kTooFewMatches;
     return est;
   }
@@ -781,24 +1020,26 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     max_distance = static_cast<float>(options_.guided_distance_factor) * d[d.size() / 2];
   }
   if (options_.guided_matching) {
-    std::vector<Match> guided = guided_match(keypoints, descriptors, refined.cam_from_world, max_distance);
-    if (guided.size() >= 4) {
+    for (int round = 0; round < options_.guided_rounds; ++round) {
+      std::vector<Match> guided = guided_match(keypoints, descriptors, refined.cam_from_world, max_distance);
+      est.guided_matches = static_cast<int>(guided.size());
+      if (guided.size() < 4) break;
       std::vector<cv::Point3f> g_points;
       std::vector<cv::Point2f> g_pixels;
       for (const Match& m : guided) {
         g_points.push_back(map_->points[m.map]);
         g_pixels.push_back(keypoints[m.frame].pt);
       }
-      RefinedPose g = refine_pose(g_points, g_pixels, map_->camera, refined.cam_from_world, options_.ransac_threshold_px);
-      // Keep the guided result only when it has more support than the ratio-test inliers.
-      if (g.inliers.size() > refined.inliers.size()) {
-        refined = std::move(g);
-        points = std::move(g_points);
-        pixels = std::move(g_pixels);
-        final_matches = std::move(guided);
-        est.matches = std::max(est.matches, static_cast<int>(final_matches.size()));
-        if (trace) trace->guided_kept = true;
-      }
+      RefinedPose g = refine_pose(g_points, g_pixels, map_->camera, refined.cam_from_world,
+                                  options_.ransac_threshold_px, options_.lm_iterations);
+      // Keep the guided result only when it has more support than the pose it started from.
+      if (g.inliers.size() <= refined.inliers.size()) break;
+      refined = std::move(g);
+      points = std::move(g_points);
+      pixels = std::move(g_pixels);
+      final_matches = std::move(guided);
+      est.matches = std::max(est.matches, static_cast<int>(final_matches.size()));
+      if (trace) trace->guided_kept = true;
     }
     timer.lap(est.timings, "guided");
   }

@@ -139,6 +139,11 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.evidence_in_view = est.evidence_in_view;
   r.evidence_explained = est.evidence_explained;
   r.rival_explained = est.rival_explained;
+  r.guided_matches = est.guided_matches;
+  r.weak_seed_tried = est.weak_seed_tried;
+  r.weak_seed_kept = est.weak_seed_kept;
+  r.weak_seed_inliers = est.weak_seed_inliers;
+  r.weak_guided_matches = est.weak_guided_matches;
   if (est.cam_from_world) {
     r.cam_from_world = est.cam_from_world;
     r.source = PoseSource::kDetection;
@@ -181,7 +186,8 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   PoseEstimatorOptions limits = options_.pose;
   limits.ransac_threshold_px = options_.klt.threshold_px;
   limits.max_rms_px = options_.klt.max_rms_px;
-  const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, limits.ransac_threshold_px);
+  const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, limits.ransac_threshold_px,
+                                          limits.lm_iterations);
   timer.lap(r.timings, "pnp");
   if (verdict(refined, points, pixels, r.matches, map_.camera, limits) != TrackingReason::kNone ||
       refined.inliers.size() < needed) {

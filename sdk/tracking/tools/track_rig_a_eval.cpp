@@ -13,6 +13,13 @@
 //   --refined-fraction F  PoseEstimatorOptions::min_refined_fraction (0: off).
 //   --planar-thickness F  PoseEstimatorOptions::planar_thickness_fraction (0: no twin test).
 //   --second-opinion 0|1  PoseEstimatorOptions::second_opinion.
+//   --weak-seed 0|1  PoseEstimatorOptions::weak_seed_guided (guided matching from a weak seed);
+//                 --weak-seed-inliers N, --weak-min-inliers N, --weak-max-px R, --weak-kept F its
+//                 weak_seed_inliers, weak_min_inliers, weak_radius_max_px, weak_seed_kept_fraction;
+//                 --guided-rounds N  guided_rounds (1: the single guided pass of before);
+//                 --weak-resolve 0|1  weak_seed_resolve (seeds re-solved by SQPnP).
+//   --lm-iterations N  PoseEstimatorOptions::lm_iterations (20: OpenCV's default, the previous pipeline).
+//   The previous pipeline as a whole: --weak-seed 0 --guided-rounds 1 --lm-iterations 20.
 //   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
 //                 Rotation mode prints, per view, how far the map points lie from the board
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
@@ -57,6 +64,9 @@ double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -
 int g_support_inliers = -1;
 double g_refined_fraction = -1, g_planar_thickness = -1;
 int g_second_opinion = -1;
+int g_weak_seed = -1, g_weak_seed_inliers = -1, g_weak_min_inliers = -1, g_guided_rounds = -1;
+double g_weak_max_px = -1, g_weak_kept = -1;
+int g_weak_resolve = -1, g_lm_iterations = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
@@ -79,6 +89,14 @@ SessionOptions eval_options() {
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
   if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
   if (g_rival_sigmas >= 0) o.tracker.pose.rival_sigmas = g_rival_sigmas;
+  if (g_weak_seed >= 0) o.tracker.pose.weak_seed_guided = g_weak_seed != 0;
+  if (g_weak_seed_inliers > 0) o.tracker.pose.weak_seed_inliers = g_weak_seed_inliers;
+  if (g_weak_min_inliers > 0) o.tracker.pose.weak_min_inliers = g_weak_min_inliers;
+  if (g_weak_max_px > 0) o.tracker.pose.weak_radius_max_px = g_weak_max_px;
+  if (g_weak_kept >= 0) o.tracker.pose.weak_seed_kept_fraction = g_weak_kept;
+  if (g_guided_rounds > 0) o.tracker.pose.guided_rounds = g_guided_rounds;
+  if (g_weak_resolve >= 0) o.tracker.pose.weak_seed_resolve = g_weak_resolve != 0;
+  if (g_lm_iterations > 0) o.tracker.pose.lm_iterations = g_lm_iterations;
   if (g_one_thread) o.map_features.threads = o.frame_features.threads = 1;
   return o;
 }
@@ -318,6 +336,9 @@ struct EvidenceRow {
   bool refused = false;  // ... and the rival test refused it
   int in_view = 0, explained = 0, rival = -1, rival_in_view = 0, winner_only = 0, rival_only = 0;
   double error_deg = 0, error_pct = 0, rival_deg = -1, rival_pct = -1, turn = 0;
+  int right_inliers = 0, final_inliers = 0;  // final inliers, and those at the true projection
+  double truth_rms = 0;                      // RMS of the final inliers under the true pose (px)
+  bool weak = false;                         // the pose stands on a weak seed (step 2c)
   double margin() const {
     const int n = winner_only + rival_only;
     return rival < 0 ? 1e9 : n == 0 ? 0.0 : (winner_only - rival_only) / std::sqrt(static_cast<double>(n));
@@ -343,6 +364,22 @@ EvidenceRow evidence_row(const SurfaceMap& map, cv::Feature2D& detector, const c
   row.winner_only = est.winner_only, row.rival_only = est.rival_only;
   const Error e = pose_error(*t.passed, truth, distance);
   row.error_deg = e.rotation_deg, row.error_pct = e.translation_percent;
+  {
+    // How many final inliers lie at their map point's true projection (within kHitPx).
+    std::vector<cv::Point2f> truth_px;
+    cv::projectPoints(map.points, truth.rodrigues(), truth.t, cv::Mat(map.camera.K()), map.camera.distortion_mat(),
+                      truth_px);
+    double sum2 = 0;
+    for (int k : t.final_inliers) {
+      const auto& p = t.final_pairs[k];
+      const double d = cv::norm(kps[p.first].pt - truth_px[p.second]);
+      row.right_inliers += d <= kHitPx;
+      sum2 += d * d;
+    }
+    row.truth_rms = t.final_inliers.empty() ? 0.0 : std::sqrt(sum2 / t.final_inliers.size());
+    row.final_inliers = static_cast<int>(t.final_inliers.size());
+    row.weak = t.weak_seed_kept;
+  }
   if (g_evidence_tries) {
     const PoseEstimator::Evidence te = estimator.evidence(kps, truth);
     std::printf("      truth explains %d of %d in view\n", te.explained, te.in_view);
@@ -362,10 +399,12 @@ EvidenceRow evidence_row(const SurfaceMap& map, cv::Feature2D& detector, const c
 
 void print_evidence(const char* label, const EvidenceRow& r) {
   std::printf("    evidence %s: winner %.2f deg %.2f%%, explains %d of %d in view; rival (turn %.0f) %d of %d = %.2f of the "
-              "winner's, %.2f deg %.2f%%; only the winner %d, only the rival %d: margin %.2f%s\n", label, r.error_deg,
+              "winner's, %.2f deg %.2f%%; only the winner %d, only the rival %d: margin %.2f; %d of %d inliers at the "
+              "true projection (RMS %.2f px there)%s%s\n", label, r.error_deg,
               r.error_pct, r.explained, r.in_view, r.turn, r.rival, r.rival_in_view,
               r.explained > 0 ? static_cast<double>(r.rival) / r.explained : 0.0, r.rival_deg, r.rival_pct, r.winner_only,
-              r.rival_only, r.rival >= 0 ? r.margin() : 0.0, r.refused ? "  -> refused" : "");
+              r.rival_only, r.rival >= 0 ? r.margin() : 0.0, r.right_inliers, r.final_inliers, r.truth_rms, r.weak ? " (weak seed)" : "",
+              r.refused ? "  -> refused" : "");
 }
 
 bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
@@ -378,6 +417,9 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   const std::vector<RigidTransform> board_to_cam = board_poses();
   int all_half = 0, all_posed_half = 0, all_gross = 0;
   std::vector<double> margins, rival_ms, rival_share, track_cpu_ms;
+  // Guided matching from a weak seed: frames where it ran, poses standing on it, their worst error.
+  int weak_tried = 0, weak_posed = 0;
+  double weak_worst_deg = 0, weak_worst_pct = 0;
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
@@ -419,6 +461,14 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         ++posed;
         e = pose_error(*r.cam_from_world, truth, distance);
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
+      }
+      if (r.weak_seed_tried) {
+        ++weak_tried;
+        if (r.has_pose() && r.weak_seed_kept) {
+          ++weak_posed;
+          weak_worst_deg = std::max(weak_worst_deg, e.rotation_deg);
+          weak_worst_pct = std::max(weak_worst_pct, e.translation_percent);
+        }
       }
       if (g_evidence) {
         const EvidenceRow row = evidence_row(session.map(), *detector, frame, truth, distance);
@@ -486,6 +536,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::printf("rival search (step 3d) on %zu frames: median %.2f ms wall clock, median %.1f%% of the frame's total\n",
                 rival_ms.size(), median(rival_ms), 100.0 * median(rival_share));
   }
+  std::printf("weak seed (step 2c): tried on %d warps, %d posed on it (worst %.3f deg, %.3f%%)\n", weak_tried,
+              weak_posed, weak_worst_deg, weak_worst_pct);
   std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
               "median %.3f%%; gross (all views) %d\n", all_posed_half, all_half,
               all_half ? 100.0 * all_posed_half / all_half : 0.0, median(all_rot), median(all_trans), all_gross);
@@ -528,11 +580,14 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
         trans.push_back(e.translation_percent);
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
       }
-      std::printf("%2d %2d  %7.1f    %-9s %5d  %5.2f  %s  %s  %s\n", a, b, rotation_angle(truth.R) / kDeg,
+      std::printf("%2d %2d  %7.1f    %-9s %5d  %5.2f  %s  %s  %s%s\n", a, b, rotation_angle(truth.R) / kDeg,
                   to_string(r.state), r.inliers, r.rms_px,
                   r.has_pose() ? cv::format("%7.3f", e.rotation_deg).c_str() : "      -",
                   r.has_pose() ? cv::format("%9.3f", e.translation_percent).c_str() : "        -",
-                  to_string(r.reason));
+                  to_string(r.reason),
+                  r.weak_seed_tried ? cv::format("  [weak seed %d: %d guided%s]", r.weak_seed_inliers,
+                                                 r.weak_guided_matches, r.weak_seed_kept ? ", kept" : "").c_str()
+                                    : "");
       if (csv) {
         csv << "pair," << a << ',' << b << ",,,,,," << to_string(r.state) << ",\"" << to_string(r.reason) << "\","
             << r.inliers << ',' << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
@@ -577,6 +632,14 @@ int main(int argc, char** argv) {
     else if (a == "--refined-fraction") g_refined_fraction = std::atof(v.c_str());
     else if (a == "--planar-thickness") g_planar_thickness = std::atof(v.c_str());
     else if (a == "--second-opinion") g_second_opinion = std::atoi(v.c_str());
+    else if (a == "--weak-seed") g_weak_seed = std::atoi(v.c_str());
+    else if (a == "--weak-seed-inliers") g_weak_seed_inliers = std::atoi(v.c_str());
+    else if (a == "--weak-min-inliers") g_weak_min_inliers = std::atoi(v.c_str());
+    else if (a == "--weak-max-px") g_weak_max_px = std::atof(v.c_str());
+    else if (a == "--weak-kept") g_weak_kept = std::atof(v.c_str());
+    else if (a == "--guided-rounds") g_guided_rounds = std::atoi(v.c_str());
+    else if (a == "--weak-resolve") g_weak_resolve = std::atoi(v.c_str());
+    else if (a == "--lm-iterations") g_lm_iterations = std::atoi(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {

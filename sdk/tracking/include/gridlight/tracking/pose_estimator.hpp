@@ -12,6 +12,12 @@
 //               within the threshold, one per map point and per keypoint, are refined on; the
 //               pose then needs min_inliers of them, as a ratio-test pose does. A seed that loses
 //               inliers under refinement, or a support pose that drops a seed inlier, is no pose.
+//  2c. weak     (when 2b did not reach a pose either) a RANSAC seed of a handful of inliers, spread
+//               over the image, projects every map point; each is matched by descriptor among the
+//               frame keypoints near its projection only (radius from the seed's predicted
+//               uncertainty), with a ratio test among those local candidates: the checkerboard's
+//               corners all look alike globally, but rarely within a few pixels. RANSAC + LM on
+//               these, twice; the pose then needs many inliers and the usual chain below.
 //  3. refine    cv::solvePnPRefineLM on the inliers, then the inliers are recounted with the refined
 //               pose (threshold again) and refined once more; RMS is over the final inliers.
 //  3b. guided   (optional, on by default) with the refined pose, every map point is projected and
@@ -64,6 +70,9 @@ struct PoseSigma {
   double position_percent = 0.0;
 };
 
+// Levenberg-Marquardt iterations of each refinement (OpenCV's own default is 20).
+constexpr int kDefaultLmIterations = 100;
+
 struct PoseEstimatorOptions {
   MatcherKind matcher = MatcherKind::kBruteForce;
   double ratio = 0.7;                 // Lowe ratio: best distance < ratio * second best
@@ -86,6 +95,11 @@ struct PoseEstimatorOptions {
   // the minimal solution was ill-conditioned (on the rig-a warps with the plane-extended maps, a
   // 78 deg-off pose kept 18 of 27 right inliers, then guided matching restored all 27).
   double min_refined_fraction = 0.85;
+  // Iterations of every LM refinement (cv::solvePnPRefineLM; it stops earlier once converged).
+  // OpenCV's 20 are too few where rotation and translation trade along a narrow valley (a plane
+  // seen obliquely): rig-a pair 1 -> 7 stopped 4.1 deg off at 0.91 px RMS with all 160 inliers
+  // right correspondences, where the true pose fits them to 0.53 px; with 100 it is 1.0 deg off.
+  int lm_iterations = kDefaultLmIterations;
   MinimalSolver solver = MinimalSolver::kAP3P;
   int ransac_iterations = 300;
   double ransac_threshold_px = 2.0;
@@ -119,6 +133,31 @@ struct PoseEstimatorOptions {
   // A guided match must be closer than this times the median descriptor distance of the
   // ratio-test inliers (detector-agnostic: no absolute L2 or Hamming threshold).
   double guided_distance_factor = 1.6;
+  // Rounds of guided matching + refinement after a pose (step 3b); a round that adds no inlier
+  // ends it. The refined pose of a round projects the map closer to its keypoints than the last.
+  int guided_rounds = 2;
+  // Step 2c, guided matching from a weak seed: when neither the ratio-test inliers nor candidate
+  // support reach a pose, a RANSAC seed of at least weak_seed_inliers inliers (all kept by LM,
+  // spread over weak_seed_spread_fraction of the shorter image side in both directions) projects
+  // every map point; each is matched among the frame keypoints within a radius of its projection
+  // (weak_radius_base_px + weak_radius_sigmas x the seed's predicted projection sigma at its RMS,
+  // points whose radius would exceed weak_radius_max_px are left out), by descriptor with the
+  // local ratio (guided_ratio) and the distance cap (guided_distance_factor x the seed inliers'
+  // median). RANSAC + LM on those matches, weak_rounds times (the radius shrinks as the pose
+  // firms up); the result needs weak_min_inliers inliers, must keep weak_seed_kept_fraction of
+  // the seed inliers, then passes the same chain as any pose (guided, twin, verdict, rivals).
+  bool weak_seed_guided = true;
+  int weak_seed_inliers = 5;
+  double weak_seed_spread_fraction = 0.15;
+  double weak_radius_base_px = 2.0;
+  double weak_radius_sigmas = 3.0;
+  double weak_radius_max_px = 12.0;
+  int weak_rounds = 2;
+  int weak_min_inliers = 30;
+  double weak_seed_kept_fraction = 0.8;
+  // When LM loses RANSAC inliers (cv::solvePnPRansac ends with EPnP on its inliers, which can land
+  // far off on a planar handful), re-solve those inliers by SQPnP for the weak seed.
+  bool weak_seed_resolve = false;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
   // projection) are counted; when they favour the rival by this many standard deviations of an
@@ -133,6 +172,13 @@ struct PoseEstimatorOptions {
 
   // Throws InvalidArgument naming the field.
   void check() const;
+};
+
+// A pose refined on its inliers (indices into the pairs it was refined on) and their RMS.
+struct RefinedPose {
+  RigidTransform cam_from_world;
+  std::vector<int> inliers;
+  double rms_px = 0.0;
 };
 
 // The outcome of one estimate. Matched pairs are kept so a frame-to-frame tracker can take over.
@@ -152,11 +198,17 @@ struct PoseEstimate {
   int rival_in_view = 0;
   // Of the map points both put in view: explained by the winner only, by the rival only.
   int winner_only = 0, rival_only = 0;
+  // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
+  // (0 when not tried); the pose stands on it when weak_seed_kept.
+  bool weak_seed_tried = false, weak_seed_kept = false;
+  int weak_seed_inliers = 0, weak_guided_matches = 0;
+  // Step 3b: guided matches of the last round (0 when it did not run).
+  int guided_matches = 0;
   // The final inliers: frame pixel and map point.
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
   std::vector<int> inlier_map_indices;
-  StageTimings timings;  // "match", "pnp"
+  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "guided", "planar", "rivals"
 };
 
 // What each step of one estimate kept, for evaluation against ground truth (where the right
@@ -168,6 +220,8 @@ struct PoseTrace {
   std::vector<std::pair<int, int>> final_pairs;  // the pairs the verdict saw (guided ones when kept)
   std::vector<int> final_inliers;             // into `final_pairs`
   bool candidate_kept = false;  // the pose stands on candidate support (step 2b)
+  bool weak_seed_kept = false;  // the pose stands on guided matching from a weak seed (step 2c)
+  std::optional<RigidTransform> weak_seed;  // the weak seed's pose, when step 2c ran
   bool guided_kept = false;
   std::optional<RigidTransform> passed;  // the pose that passed the verdict, before step 3d
   std::optional<RigidTransform> rival;  // the best rival of step 3d, when one was found
@@ -217,6 +271,25 @@ class PoseEstimator {
                                       const RigidTransform& cam_from_world) const;
   std::vector<Match> guided_match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                   const RigidTransform& cam_from_world, float max_distance) const;
+  // Step 2c's matching: each map point within its own radius (`radius`, one per map point; <= 0:
+  // left out) of its projection; the grid's cell is `max_radius`.
+  std::vector<Match> guided_match_radii(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                        const RigidTransform& cam_from_world, const std::vector<cv::Point2f>& projected,
+                                        const std::vector<double>& radius, double max_radius,
+                                        float max_distance) const;
+  // Step 2c from `seed` (refined, its inliers into `seed_points` / `seed_pixels`); the guided
+  // pose and its matches when it holds (`kept`), the guided matches of the last round in `guided`.
+  struct WeakSeedPose {
+    bool kept = false;
+    int guided = 0;
+    RefinedPose pose;
+    std::vector<Match> matches;
+    std::vector<cv::Point3f> points;
+    std::vector<cv::Point2f> pixels;
+  };
+  WeakSeedPose weak_seed_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                              const RefinedPose& seed, const std::vector<cv::Point3f>& seed_points,
+                              const std::vector<cv::Point2f>& seed_pixels, float max_distance) const;
   struct Rival {
     RigidTransform cam_from_world;
     Evidence evidence;
@@ -250,14 +323,10 @@ class PoseEstimator {
 
 // Pose refinement and the checks above, shared with the frame-to-frame tracker: refines
 // `cam_from_world` on the pairs, keeps those within `threshold_px`, refines again. Returns the
-// final inlier indices into the inputs and their RMS.
-struct RefinedPose {
-  RigidTransform cam_from_world;
-  std::vector<int> inliers;
-  double rms_px = 0.0;
-};
+// final inlier indices into the inputs and their RMS (RefinedPose, above PoseEstimator).
 RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
-                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px);
+                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px,
+                        int lm_iterations = kDefaultLmIterations);
 
 // Step 3c on a refined pose: may replace `pose` by its better planar twin or by the refined EPnP
 // pose of its inliers (second_opinion); kAmbiguousPose when a distinct one fits about equally,

@@ -81,7 +81,12 @@ struct FrameResult {
   int evidence_in_view = 0;
   int evidence_explained = 0;
   int rival_explained = -1;
-  StageTimings timings;  // "check", "detect", "match", "pnp", "klt" (those that ran), "total"
+  // Guided matching (PoseEstimate): matches of its last round after a pose (step 3b), and from a
+  // weak seed (step 2c: tried, the seed's inliers, its guided matches, whether the pose stands on it).
+  int guided_matches = 0;
+  bool weak_seed_tried = false, weak_seed_kept = false;
+  int weak_seed_inliers = 0, weak_guided_matches = 0;
+  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "guided", "planar", "rivals", "klt" (those that ran), "total"
 
   bool has_pose() const { return cam_from_world.has_value(); }
 };
