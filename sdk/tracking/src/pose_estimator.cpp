@@ -555,6 +555,8 @@ PoseEstimator::WeakSeedPose PoseEstimator::weak_seed_pose(const std::vector<cv::
     std::vector<Match> guided =
         guided_match_radii(keypoints, descriptors, pose, projected, radius, max_r, max_distance);
     out.guided = static_cast<int>(guided.size());
+    // Every round stands on weak_min_inliers: letting early rounds grow from 15 gave gross pair
+    // poses (1 to 2 of 56 on rig-a).
     if (static_cast<int>(guided.size()) < options_.weak_min_inliers) return out;
     std::vector<cv::Point3f> g_points;
     std::vector<cv::Point2f> g_pixels;

@@ -17,7 +17,8 @@
 //                 --weak-seed-inliers N, --weak-min-inliers N, --weak-max-px R, --weak-kept F its
 //                 weak_seed_inliers, weak_min_inliers, weak_radius_max_px, weak_seed_kept_fraction;
 //                 --guided-rounds N  guided_rounds (1: the single guided pass of before);
-//                 --weak-resolve 0|1  weak_seed_resolve (seeds re-solved by SQPnP).
+//                 --weak-resolve 0|1  weak_seed_resolve (seeds re-solved by SQPnP);
+//                 --weak-rounds N  weak_rounds.
 //   --lm-iterations N  PoseEstimatorOptions::lm_iterations (20: OpenCV's default, the previous pipeline).
 //   The previous pipeline as a whole: --weak-seed 0 --guided-rounds 1 --lm-iterations 20.
 //   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
@@ -66,7 +67,7 @@ double g_refined_fraction = -1, g_planar_thickness = -1;
 int g_second_opinion = -1;
 int g_weak_seed = -1, g_weak_seed_inliers = -1, g_weak_min_inliers = -1, g_guided_rounds = -1;
 double g_weak_max_px = -1, g_weak_kept = -1;
-int g_weak_resolve = -1, g_lm_iterations = -1;
+int g_weak_resolve = -1, g_lm_iterations = -1, g_weak_rounds = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
@@ -97,6 +98,7 @@ SessionOptions eval_options() {
   if (g_guided_rounds > 0) o.tracker.pose.guided_rounds = g_guided_rounds;
   if (g_weak_resolve >= 0) o.tracker.pose.weak_seed_resolve = g_weak_resolve != 0;
   if (g_lm_iterations > 0) o.tracker.pose.lm_iterations = g_lm_iterations;
+  if (g_weak_rounds > 0) o.tracker.pose.weak_rounds = g_weak_rounds;
   if (g_one_thread) o.map_features.threads = o.frame_features.threads = 1;
   return o;
 }
@@ -493,7 +495,9 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         csv << "rotation," << view << ",," << k << ',' << yaw / kDeg << ',' << pitch / kDeg << ',' << roll / kDeg << ','
             << in_view << ',' << to_string(r.state) << ",\"" << to_string(r.reason) << "\"," << r.inliers << ','
             << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
-            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent << '\n';
+            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
+            << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
+            << r.weak_seed_kept << '\n';
       }
     }
     const double max_rot = rot.empty() ? NAN : *std::max_element(rot.begin(), rot.end());
@@ -591,7 +595,9 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
       if (csv) {
         csv << "pair," << a << ',' << b << ",,,,,," << to_string(r.state) << ",\"" << to_string(r.reason) << "\","
             << r.inliers << ',' << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
-            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent << '\n';
+            << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
+            << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
+            << r.weak_seed_kept << '\n';
       }
     }
   }
@@ -640,6 +646,7 @@ int main(int argc, char** argv) {
     else if (a == "--guided-rounds") g_guided_rounds = std::atoi(v.c_str());
     else if (a == "--weak-resolve") g_weak_resolve = std::atoi(v.c_str());
     else if (a == "--lm-iterations") g_lm_iterations = std::atoi(v.c_str());
+    else if (a == "--weak-rounds") g_weak_rounds = std::atoi(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {
@@ -660,7 +667,7 @@ int main(int argc, char** argv) {
     std::ofstream csv;
     if (!csv_path.empty()) {
       csv.open(csv_path);
-      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct\n";
+      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept\n";
     }
     bool pass = true;
     if (mode == "rotation" || mode == "both") pass = run_rotation(rig, pattern, per_view, seed, views, csv) && pass;
