@@ -75,11 +75,18 @@ void report(benchmark::State& state, const std::string& name, const std::vector<
   state.counters["posed_fraction"] = static_cast<double>(posed) / ms.size();
 }
 
-void track_sequence(benchmark::State& state, bool klt, const std::string& name) {
+void track_sequence(benchmark::State& state, bool klt, const std::string& name, bool previous = false) {
   const Fixture& f = fixture();
   SessionOptions o;
   o.tracker.klt.enabled = klt;
   o.tracker.independent = !klt;
+  if (previous) {
+    // The pipeline before guided matching from a weak seed: one guided round, OpenCV's 20 LM
+    // iterations; measured beside the current one to give the new stages' cost.
+    o.tracker.pose.weak_seed_guided = false;
+    o.tracker.pose.guided_rounds = 1;
+    o.tracker.pose.lm_iterations = 20;
+  }
   Session session(f.world->rig(), o, [&](const cv::Mat&) { return f.world->ground_truth_scan(); });
   session.scan(f.reference.image, f.reference.image);
   std::vector<double> ms, wall;
@@ -101,6 +108,7 @@ void track_sequence(benchmark::State& state, bool klt, const std::string& name) 
 
 void BM_FullTrack(benchmark::State& state) { track_sequence(state, false, "full"); }
 void BM_KltTrack(benchmark::State& state) { track_sequence(state, true, "klt"); }
+void BM_FullTrackPrevious(benchmark::State& state) { track_sequence(state, false, "full_previous", true); }
 
 void BM_OrbBaseline(benchmark::State& state) {
   const Fixture& f = fixture();
@@ -143,6 +151,7 @@ void BM_OrbBaseline(benchmark::State& state) {
 BENCHMARK(BM_FullTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OrbBaseline)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_FullTrackPrevious)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
@@ -157,6 +166,11 @@ int main(int argc, char** argv) {
     std::printf("median CPU time per frame: full %.2f ms (bar 12), KLT %.2f ms (bar 3), ORB baseline %.2f ms\n", m.at("full"),
                 m.at("klt"), m.at("orb"));
     std::printf("ratio to the ORB baseline: full %.2fx, KLT %.2fx\n", m.at("full") / m.at("orb"), m.at("klt") / m.at("orb"));
+  }
+  if (m.count("full") && m.count("full_previous") && m.count("orb")) {
+    std::printf("without the weak-seed stage, one guided round and 20 LM iterations: full %.2f ms, %.2fx the ORB "
+                "baseline (current / previous %.2fx)\n", m.at("full_previous"), m.at("full_previous") / m.at("orb"),
+                m.at("full") / m.at("full_previous"));
   }
   return 0;
 }
