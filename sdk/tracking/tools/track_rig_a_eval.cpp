@@ -422,6 +422,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   // Guided matching from a weak seed: frames where it ran, poses standing on it, their worst error.
   int weak_tried = 0, weak_posed = 0;
   double weak_worst_deg = 0, weak_worst_pct = 0;
+  std::vector<double> weak_ms;  // wall-clock time of the stage where it ran
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
@@ -466,6 +467,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
       }
       if (r.weak_seed_tried) {
         ++weak_tried;
+        weak_ms.push_back(r.timings.get("weak"));
         if (r.has_pose() && r.weak_seed_kept) {
           ++weak_posed;
           weak_worst_deg = std::max(weak_worst_deg, e.rotation_deg);
@@ -540,8 +542,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::printf("rival search (step 3d) on %zu frames: median %.2f ms wall clock, median %.1f%% of the frame's total\n",
                 rival_ms.size(), median(rival_ms), 100.0 * median(rival_share));
   }
-  std::printf("weak seed (step 2c): tried on %d warps, %d posed on it (worst %.3f deg, %.3f%%)\n", weak_tried,
-              weak_posed, weak_worst_deg, weak_worst_pct);
+  std::printf("weak seed (step 2c): tried on %d warps (median %.2f ms wall clock there), %d posed on it (worst %.3f "
+              "deg, %.3f%%)\n", weak_tried, median(weak_ms), weak_posed, weak_worst_deg, weak_worst_pct);
   std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
               "median %.3f%%; gross (all views) %d\n", all_posed_half, all_half,
               all_half ? 100.0 * all_posed_half / all_half : 0.0, median(all_rot), median(all_trans), all_gross);
