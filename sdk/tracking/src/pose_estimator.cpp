@@ -852,8 +852,12 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   // With candidate support or a weak seed, a seed needs fewer matches than a pose; the count is
   // checked below.
-  int needed = options_.candidate_k > 0 ? options_.seed_inliers : options_.min_matches;
-  if (options_.weak_seed_guided) needed = std::min(needed, options_.weak_seed_inliers);
+  const int needed_for_seed = options_.candidate_k > 0 ? options_.seed_inliers : options_.min_matches;
+  const int needed = options_.weak_seed_guided ? std::min(needed_for_seed, options_.weak_seed_inliers) : needed_for_seed;
+  // A frame with fewer matches than a candidate-support seed needs, that only the weak seed tried
+  // and did not pose, still lacks matches (the reason it had without the weak seed).
+  const TrackingReason too_few =
+      est.matches < needed_for_seed ? TrackingReason::kTooFewMatches : TrackingReason::kTooFewInliers;
   if (est.matches < needed) {
     est.reason = TrackingReason::kTooFewMatches;
     return est;
@@ -878,7 +882,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   if (!found || inliers.rows < 4 || !cv::checkRange(rvec) || !cv::checkRange(tvec)) {
     timer.lap(est.timings, "pnp");
-    est.reason = TrackingReason::kTooFewInliers;
+    est.reason = too_few;
     est.inliers = inliers.rows;
     return est;
   }
@@ -1006,7 +1010,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   if (static_cast<int>(refined.inliers.size()) < options_.min_inliers || !refinement_holds) {
     est.inliers = static_cast<int>(refined.inliers.size());
     est.rms_px = refined.rms_px;
-    est.reason = TrackingReason::kTooFewInliers;
+    est.reason = too_few;
     return est;
   }
   if (!from_candidates && !from_weak_seed && est.matches < options_.min_matches) {

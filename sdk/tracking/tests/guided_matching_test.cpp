@@ -150,7 +150,9 @@ TEST(GuidedMatching, AWrongSeedGainsNoSupport) {
   EXPECT_FALSE(est.weak_seed_kept);
   EXPECT_LT(est.weak_guided_matches, PoseEstimatorOptions{}.weak_min_inliers);
   EXPECT_FALSE(est.cam_from_world.has_value());
-  EXPECT_EQ(est.reason, TrackingReason::kTooFewInliers);
+  // Six ratio-test matches: what the frame lacks is matches, as it said before the weak seed.
+  EXPECT_LT(est.matches, PoseEstimatorOptions{}.seed_inliers);
+  EXPECT_EQ(est.reason, TrackingReason::kTooFewMatches);
 }
 
 TEST(GuidedMatching, OptionsAreChecked) {

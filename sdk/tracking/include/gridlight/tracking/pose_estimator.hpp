@@ -144,8 +144,10 @@ struct PoseEstimatorOptions {
   // points whose radius would exceed weak_radius_max_px are left out), by descriptor with the
   // local ratio (guided_ratio) and the distance cap (guided_distance_factor x the seed inliers'
   // median). RANSAC + LM on those matches, weak_rounds times (the radius shrinks as the pose
-  // firms up); the result needs weak_min_inliers inliers, must keep weak_seed_kept_fraction of
-  // the seed inliers, then passes the same chain as any pose (guided, twin, verdict, rivals).
+  // firms up); every round needs weak_min_inliers guided matches and inliers, the result must
+  // keep weak_seed_kept_fraction of the seed inliers, then passes the same chain as any pose
+  // (guided, twin, verdict, rivals). On rig-a: pairs 7 -> 11 of 56 posed, warps 67 -> 72 % and
+  // 76 -> 80 %, no gross pose (docs/tracking.md).
   bool weak_seed_guided = true;
   int weak_seed_inliers = 5;
   double weak_seed_spread_fraction = 0.15;
@@ -156,7 +158,9 @@ struct PoseEstimatorOptions {
   int weak_min_inliers = 30;
   double weak_seed_kept_fraction = 0.8;
   // When LM loses RANSAC inliers (cv::solvePnPRansac ends with EPnP on its inliers, which can land
-  // far off on a planar handful), re-solve those inliers by SQPnP for the weak seed.
+  // far off on a planar handful), re-solve those inliers by SQPnP for the weak seed. Off: on rig-a
+  // it poses far more (pairs 16 of 56, warps 82 % / 86 %) with no gross pose at these defaults,
+  // but with weak_rounds = 3 a quarter-turn alias got through that the rival test missed.
   bool weak_seed_resolve = false;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
