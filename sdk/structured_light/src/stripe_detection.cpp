@@ -63,16 +63,16 @@ cv::Mat local_maximum(const cv::Mat& image, int block) {
 }
 
 // Least-squares line across = across0 + slope * (along - along0) through the first or last `n`
-// samples of a curve (at least 5).
+// samples of a curve, leaving out the `skip` samples at that very end (at least 5 remain).
 struct EndLine {
   float along0 = 0, across0 = 0, slope = 0;
   float at(float along) const { return across0 + slope * (along - along0); }
 };
-bool fit_end(const StripeCurve& c, bool front, int n, EndLine& line) {
-  const int size = static_cast<int>(c.samples.size());
+bool fit_end(const StripeCurve& c, bool front, int n, int skip, EndLine& line) {
+  const int size = static_cast<int>(c.samples.size()) - skip;
   if (size < 5) return false;
   const int m = std::min(n, size);
-  const int first = front ? 0 : size - m;
+  const int first = front ? skip : size - m;
   const double t0 = c.samples[first].along;
   double st = 0, sx = 0, stt = 0, stx = 0;
   for (int k = first; k < first + m; ++k) {
@@ -336,11 +336,16 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       if (!ca.across_at(start.along, std::max(0.0f, gap) + 1.0f, predicted)) continue;
       float err = std::abs(predicted - start.across) - 0.05f * std::max(0.0f, gap);
       EndLine la, lb;
-      if (gap > 0.0f && fit_end(ca, false, params.join_fit_samples, la) && fit_end(cb, true, params.join_fit_samples, lb) &&
+      const int skip = params.join_fit_skip;
+      if (gap > 0.0f && fit_end(ca, false, params.join_fit_samples, skip, la) &&
+          fit_end(cb, true, params.join_fit_samples, skip, lb) &&
           std::abs(la.slope - lb.slope) < params.join_fit_max_slope_diff) {
+        // Without skipped samples each line is held against the other piece's end sample (the
+        // test before the skip existed, kept for skip = 0).
         const float fit_err =
-            std::max(std::abs(la.at(start.along) - start.across), std::abs(lb.at(end) - ca.samples.back().across)) -
-            0.05f * gap;
+            skip > 0 ? std::abs(la.at(end + 0.5f * gap) - lb.at(end + 0.5f * gap)) - 0.05f * gap
+                     : std::max(std::abs(la.at(start.along) - start.across), std::abs(lb.at(end) - ca.samples.back().across)) -
+                           0.05f * gap;
         if (fit_err <= params.join_fit_tolerance) err = std::min(err, fit_err);
       }
       if (err < best_err) best_err = err, best = a;

@@ -54,12 +54,18 @@ struct StripeDetectionParams {
   // outlines); the two-sided test removes those.
   double symmetry = 1.0;
   // Fragments are also joined when lines fitted to the last / first `join_fit_samples` of each
-  // meet within `join_fit_tolerance` px (both ways) with slopes within `join_fit_max_slope_diff`:
+  // meet within `join_fit_tolerance` px with slopes within `join_fit_max_slope_diff`:
   // on a steeply slanted stripe the slope of the last few samples is too noisy to bridge the
   // gap a crossing leaves, and the fragments between crossings stayed apart (sweep 13's box top).
+  // The lines are fitted without the `join_fit_skip` samples nearest the gap and must meet in
+  // its middle: next to a wide stripe of the other family (a surface slanted to the projector)
+  // a stripe's last samples bend towards it, and fits through them missed each other by 1.5-3 px
+  // (sweep 13's box top: 90.4 -> 94.3% found). 2 rather than 3: the calibration's held-out
+  // projector prediction is 1.939 px with 2 (as with 0), 1.996 px with 3.
   int join_fit_samples = 10;
   double join_fit_tolerance = 1.0;
   double join_fit_max_slope_diff = 0.15;
+  int join_fit_skip = 2;
 };
 
 // Ridge images for both families from a BGR frame: vertical stripes use d2/dx2 and horizontal

@@ -47,7 +47,7 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
                 s.visible_decoded);
     ASSERT_GT(s.visible, 200) << "scene " << k;
     EXPECT_GE(s.correct, 0.99 * s.decoded) << "scene " << k;  // 99.5% over the 20-scene sweep (docs)
-    EXPECT_GE(s.visible_decoded, 0.93 * s.visible) << "scene " << k;  // measured 94.4% and 97.1% (GCC)
+    EXPECT_GE(s.visible_decoded, 0.93 * s.visible) << "scene " << k;  // measured 95.0% and 97.1% (GCC)
     EXPECT_LE(s.median_error_mm, 0.5) << "scene " << k;
     EXPECT_GT(s.median_depth_mm, 900.0) << "scene " << k;
   }
@@ -69,14 +69,14 @@ TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
   const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
   std::printf("islands off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
               off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
-  // Measured: 312 -> 319 found of 338 (GCC Release), the same wrong labels.
+  // Measured: 314 -> 321 found of 338 (GCC Release), the same wrong labels.
   EXPECT_GE(on.visible_decoded, off.visible_decoded + 5);
   EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
 }
 
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,
 // albedo, ambient light, noise and blur), pooled: the figure the 97% bar is about, pinned at the
-// level reached (docs/structured_light.md: 96.5% over all 20; the bar is missed).
+// level reached (docs/structured_light.md: 96.8% over all 20; the bar is missed).
 TEST(SyntheticTest, SweepScenesPooled) {
   const LoadedRig rig = sim::default_rig();
   const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
@@ -127,7 +127,7 @@ TEST(SyntheticTest, TexturedHeadScene) {
   EXPECT_GE(s.decoded, 238);
   EXPECT_GE(on_head, 65);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
-  EXPECT_GE(s.visible_decoded, 0.845 * s.visible);  // measured 85.6%
+  EXPECT_GE(s.visible_decoded, 0.845 * s.visible);  // measured 86.3%
   EXPECT_LE(s.median_error_mm, 0.5);
 }
 
