@@ -97,9 +97,10 @@ int main(int argc, char** argv) {
   }
   if (sweep > 0) {
     std::sort(medians.begin(), medians.end());
-    std::printf("sweep of %d: visible found %.1f%%, correct %.2f%%, median of per-scene median 3D errors %.3f mm\n", sweep,
-                100.0 * total_found / std::max(1, total_visible), 100.0 * total_correct / std::max(1, total_decoded),
-                medians[medians.size() / 2]);
+    std::printf("sweep of %d: visible found %.1f%% (%d of %d), correct %.2f%% (%d of %d), median of per-scene median 3D "
+                "errors %.3f mm\n",
+                sweep, 100.0 * total_found / std::max(1, total_visible), total_found, total_visible,
+                100.0 * total_correct / std::max(1, total_decoded), total_correct, total_decoded, medians[medians.size() / 2]);
   }
   return 0;
 }
