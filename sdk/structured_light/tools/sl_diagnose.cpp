@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
         ++visible;
         const cv::Point p = where[j * 66 + i];
         std::string cause;
-        int got_col = -1, got_row = -1;
+        int got_col = -1, got_row = -1, got_arms = 0;
+        double got_epipolar = -1.0;
         auto it = result_at.find({i, j});
         if (it != result_at.end() && cv::norm(it->second->cam_px - cv::Point2d(p)) < 3.0) {
           cause = "found";
@@ -103,7 +104,7 @@ int main(int argc, char** argv) {
             const double d = cv::norm(c.pos - cv::Point2d(p));
             if (d < nd) nd = d, near = &c;
           }
-          if (near) got_col = near->col, got_row = near->row;
+          if (near) got_col = near->col, got_row = near->row, got_epipolar = near->epipolar_px, got_arms = near->four_arms ? 4 : 3;
           if (!near) cause = "no candidate";
           else if (near->fate == CandidateFate::kKept && (near->col != i || near->row != j)) cause = "wrong label";
           else if (near->fate == CandidateFate::kKept) cause = "kept, lost later";
@@ -142,6 +143,13 @@ int main(int argc, char** argv) {
             edge |= z <= 0 || std::abs(z - z0) > 0.02f * z0 || !std::isfinite(q[0]);
           }
         const bool border = p.x < 8 || p.y < 8 || p.x >= frame.image.cols - 8 || p.y >= frame.image.rows - 8;
+        if (verbose && cause.rfind("duplicate", 0) == 0) {
+          // Every claim of this node's label, to see which claim beat which.
+          for (const detail::CandidateTrace& c : trace.candidates)
+            if (c.col == got_col && c.row == got_row)
+              std::printf("    claim %d,%d at (%.1f,%.1f), %d arms, fate %s\n", c.col, c.row, c.pos.x, c.pos.y, c.four_arms ? 4 : 3,
+                          fate_name(c.fate));
+        }
         scene_tally.add(cause);
         total.add(cause);
         const char* wbin = !std::isfinite(width) ? "width ?" : width < 1.0 ? "width <1px" : width < 1.5 ? "width 1-1.5px" : width < 2.0 ? "width 1.5-2px" : "width >=2px";
@@ -150,8 +158,9 @@ int main(int argc, char** argv) {
         by_condition[edge ? "near depth/shadow edge (4px)" : "interior"][cause]++;
         if (border) by_condition["frame border (8px)"][cause]++;
         if (verbose && cause != "found")
-          std::printf("  %s node %d,%d at (%d,%d): %s (got %d,%d), width %.2f px, bright %d%s%s\n", sw.name.c_str(), i, j, p.x,
-                      p.y, cause.c_str(), got_col, got_row, width, bright, edge ? ", edge" : "", border ? ", border" : "");
+          std::printf("  %s node %d,%d at (%d,%d): %s (got %d,%d; %d arms, epipolar %.2f px), width %.2f px, bright %d%s%s\n",
+                      sw.name.c_str(), i, j, p.x, p.y, cause.c_str(), got_col, got_row, got_arms, got_epipolar, width, bright,
+                      edge ? ", edge" : "", border ? ", border" : "");
       }
     std::printf("%-22s visible %4d |", sw.name.c_str(), visible);
     for (const auto& [c, n] : scene_tally.by_cause) std::printf(" %s %d |", c.c_str(), n);
