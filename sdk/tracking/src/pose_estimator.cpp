@@ -996,6 +996,8 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
         points = std::move(weak.points);
         pixels = std::move(weak.pixels);
         final_matches = std::move(weak.matches);
+        // The pose's matches are the guided ones now, as after step 3b.
+        est.matches = std::max(est.matches, static_cast<int>(final_matches.size()));
         from_weak_seed = true;
         est.weak_seed_kept = true;
         if (trace) trace->weak_seed_kept = true;
