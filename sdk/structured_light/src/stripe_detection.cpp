@@ -227,10 +227,13 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
     const uchar* m = ridges.mask.empty() ? nullptr : ridges.mask.ptr<uchar>(y);
     const cv::Vec3b* px = ridges.bgr.ptr<cv::Vec3b>(y);
     const uchar* wide = ridges.wide.empty() ? nullptr : ridges.wide.ptr<uchar>(y);
-    for (int x = 1; x < width - 1; ++x) {
+    for (int x = 0; x < width; ++x) {
       const float v = r[x];
       if (v <= params.min_strength) continue;
-      if (v <= r[x - 1] || v < r[x + 1]) continue;
+      // On the first and last columns only the inner neighbour can be compared: a stripe centred
+      // on the outermost pixels (its node cut by the border) peaks there.
+      const bool at_border = x == 0 || x == width - 1;
+      if ((x > 0 && v <= r[x - 1]) || (x < width - 1 && v < r[x + 1])) continue;
       if (v < params.relative_strength * lm[x]) continue;
       if (v < params.anisotropy * a[x]) continue;
       if (m && !m[x]) continue;
@@ -238,9 +241,14 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       const bool is_wide = wide && wide[x];
       const int off = is_wide ? 2 * base_off - 1 : base_off;
       const int half = is_wide ? 3 : 2;
-      const float side = std::max(g[std::max(0, x - off)], g[std::min(width - 1, x + off)]);
+      // Beside the frame border only the inner side is background: clamped to the border, the
+      // outer sample of a stripe running along the first or last columns is the stripe itself.
+      const bool left_in = x - off >= 0, right_in = x + off <= width - 1;
+      const float side = left_in && right_in ? std::max(g[x - off], g[x + off]) : left_in ? g[x - off] : g[x + off];
       if (g[x] - side < params.symmetry * v) continue;
-      const float denom = r[x - 1] - 2.0f * v + r[x + 1];
+      // No parabola through a border pixel (the filter mirrored the frame there, so it would put
+      // every such stripe half a pixel outside): the pixel centre, within half a pixel.
+      const float denom = at_border ? 0.0f : r[x - 1] - 2.0f * v + r[x + 1];
       float delta = denom < 0.0f ? 0.5f * (r[x - 1] - r[x + 1]) / denom : 0.0f;
       delta = std::clamp(delta, -0.5f, 0.5f);
 
@@ -252,8 +260,9 @@ std::vector<StripeCurve> detect_stripes(const RidgeImages& ridges, const StripeD
       // Colour integrated across the stripe profile (x-2..x+2) minus the background beside it:
       // lateral chromatic aberration shifts the channels' peaks apart towards the image border,
       // so the centre pixel alone drifts in hue across the frame while the integral does not.
-      const cv::Vec3b left = px[std::max(0, x - off - 1)];
-      const cv::Vec3b right = px[std::min(width - 1, x + off + 1)];
+      const bool left_bg = x - off - 1 >= 0, right_bg = x + off + 1 <= width - 1;
+      const cv::Vec3b left = px[left_bg ? x - off - 1 : x + off + 1];
+      const cv::Vec3b right = px[right_bg ? x + off + 1 : x - off - 1];
       cv::Vec3f sum(0, 0, 0);
       for (int dx = -half; dx <= half; ++dx) {
         const cv::Vec3b c = px[std::clamp(x + dx, 0, width - 1)];

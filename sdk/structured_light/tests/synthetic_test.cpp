@@ -47,7 +47,7 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
                 s.visible_decoded);
     ASSERT_GT(s.visible, 200) << "scene " << k;
     EXPECT_GE(s.correct, 0.99 * s.decoded) << "scene " << k;  // 99.5% over the 20-scene sweep (docs)
-    EXPECT_GE(s.visible_decoded, 0.93 * s.visible) << "scene " << k;  // measured 95.0% and 97.1% (GCC)
+    EXPECT_GE(s.visible_decoded, 0.93 * s.visible) << "scene " << k;  // measured 95.3% and 97.4% (GCC)
     EXPECT_LE(s.median_error_mm, 0.5) << "scene " << k;
     EXPECT_GT(s.median_depth_mm, 900.0) << "scene " << k;
   }
@@ -69,35 +69,49 @@ TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
   const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
   std::printf("islands off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
               off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
-  // Measured: 314 -> 321 found of 338 (GCC Release), the same wrong labels.
+  // Measured: 315 -> 322 found of 338 (GCC Release), the same wrong labels.
   EXPECT_GE(on.visible_decoded, off.visible_decoded + 5);
   EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
 }
 
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,
 // albedo, ambient light, noise and blur), pooled: the figure the 97% bar is about, pinned at the
-// level reached (docs/structured_light.md: 96.8% over all 20; the bar is missed).
+// bar (docs/structured_light.md: 97.4% over all 20; the default scene, 95.3%, misses it).
 TEST(SyntheticTest, SweepScenesPooled) {
   const LoadedRig rig = sim::default_rig();
   const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
   const cv::Mat image = render_pattern(pattern);
   const Scanner scanner(pattern, rig.rig);
   const std::vector<synthetic::SweepScene> scenes = synthetic::sweep_scenes(8);
-  int visible = 0, found = 0, decoded = 0, correct = 0;
+  int visible = 0, found = 0, decoded = 0, correct = 0, on_border = 0, wrong_on_border = 0;
   for (size_t k = 0; k < scenes.size(); ++k) {
     const sim::VirtualRig vr(rig.rig, scenes[k].scene, scenes[k].options);
     const sim::RenderedFrame frame = vr.render(image, {}, k);
-    const synthetic::TruthScore s = synthetic::score(scanner.scan(frame.image), frame, pattern);
+    const ScanResult result = scanner.scan(frame.image);
+    const synthetic::TruthScore s = synthetic::score(result, frame, pattern);
     visible += s.visible, found += s.visible_decoded, decoded += s.decoded, correct += s.correct;
+    // Nodes on the outermost pixel columns and rows, where one of their stripes is cut by the
+    // frame border (a stripe centred there is found since the ridge search reaches the border).
+    for (const GridNode& n : result.nodes) {
+      const cv::Point2d& p = n.cam_px;
+      if (p.x > 0.5 && p.y > 0.5 && p.x < frame.image.cols - 1.5 && p.y < frame.image.rows - 1.5) continue;
+      ++on_border;
+      const cv::Point2d prj = synthetic::projector_px_at(frame.truth, p);
+      wrong_on_border += std::isfinite(prj.x) && (pattern.col_of_x(prj.x) != n.col || pattern.row_of_y(prj.y) != n.row);
+    }
   }
-  std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d\n", visible, found, decoded, correct);
+  std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d; %d on the outermost pixels, %d wrong\n",
+              visible, found, decoded, correct, on_border, wrong_on_border);
   ASSERT_GT(visible, 2000);
-  // Measured 2262 of 2336 (96.8%; 2251 before the island decoding and the border half pixel,
-  // 2241 before the linking, join and set-decoding changes) with GCC 12 Release;
-  // clang 14 ASan+UBSan renders the same scenes now that the sweep draws its random numbers in a
-  // fixed order (they rendered other scenes before).
-  EXPECT_GE(found, 0.965 * visible);
+  // Measured 2270 of 2336 (97.2%; 2262 before the ridge search reached the frame border, 2251
+  // before the island decoding and the border half pixel, 2241 before the linking, join and
+  // set-decoding changes) with GCC 12 Release; clang 14 ASan+UBSan renders the same scenes now
+  // that the sweep draws its random numbers in a fixed order (they rendered other scenes before).
+  // The bar itself (97%; all 20 scenes: 97.4%).
+  EXPECT_GE(found, 0.97 * visible);
   EXPECT_GE(correct, 0.995 * decoded);
+  EXPECT_GE(on_border, 25);  // measured 33 (12 before the ridge search reached the border)
+  EXPECT_EQ(wrong_on_border, 0);
 }
 
 // The tracking issue's scene: the textured Lee Perry-Smith head before the textured graf plane,
@@ -127,7 +141,7 @@ TEST(SyntheticTest, TexturedHeadScene) {
   EXPECT_GE(s.decoded, 238);
   EXPECT_GE(on_head, 65);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
-  EXPECT_GE(s.visible_decoded, 0.845 * s.visible);  // measured 86.3%
+  EXPECT_GE(s.visible_decoded, 0.845 * s.visible);  // measured 86.6%
   EXPECT_LE(s.median_error_mm, 0.5);
 }
 
