@@ -239,7 +239,10 @@ int decode_islands(const std::vector<StripeCurve>& vcurves, const std::vector<St
   std::vector<int> offset(n_parts, 0);
   std::vector<char> placed(n_parts, 0);
   std::vector<int> support(n_parts, 0);  // crossings agreeing with a part's offset when placed
-  for (const auto& [r, members] : components) {
+  for (const auto& component : components) {
+    // Named copies: a lambda may not capture structured bindings in C++17.
+    const int r = component.first;
+    const std::vector<int>& members = component.second;
     int n_edges = 0, anchor = members.front();
     for (int m : members) {
       n_edges += static_cast<int>(edges_of[m].size());
