@@ -198,6 +198,36 @@ TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& 
 
 namespace {
 
+// IPPE gives a planar pose's two solutions, but only for exactly coplanar points: for a scanned
+// board, planar to a millimetre or so, OpenCV's solvePnPGeneric returns no solution at all (and
+// points merely projected onto their plane in world coordinates are still not coplanar enough
+// in float). So the points are expressed in their least-squares plane's own frame, with z = 0
+// exactly, and the two solutions are mapped back: starting points, refined on the real points.
+// `plane_from_world` receives that frame.
+std::vector<cv::Point3f> in_best_plane(const std::vector<cv::Point3f>& points, RigidTransform& plane_from_world) {
+  cv::Mat data(static_cast<int>(points.size()), 3, CV_64F);
+  for (int k = 0; k < data.rows; ++k) {
+    data.at<double>(k, 0) = points[k].x, data.at<double>(k, 1) = points[k].y, data.at<double>(k, 2) = points[k].z;
+  }
+  const cv::PCA pca(data, cv::noArray(), cv::PCA::DATA_AS_ROW);
+  cv::Matx33d R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = pca.eigenvectors.at<double>(r, c);
+  if (cv::determinant(R) < 0) {
+    for (int c = 0; c < 3; ++c) R(2, c) = -R(2, c);
+  }
+  const cv::Vec3d mean(pca.mean.at<double>(0), pca.mean.at<double>(1), pca.mean.at<double>(2));
+  plane_from_world.R = R;
+  plane_from_world.t = -(R * mean);
+  std::vector<cv::Point3f> in_plane;
+  in_plane.reserve(points.size());
+  for (const cv::Point3f& p : points) {
+    const cv::Vec3d q = plane_from_world.apply(cv::Vec3d(p.x, p.y, p.z));
+    in_plane.emplace_back(static_cast<float>(q[0]), static_cast<float>(q[1]), 0.0f);
+  }
+  return in_plane;
+}
+
 bool nearly_planar(const std::vector<cv::Point3f>& points, const std::vector<int>& subset, double fraction) {
   if (subset.size() < 4) return false;
   cv::Mat data(static_cast<int>(subset.size()), 3, CV_64F);
@@ -267,8 +297,18 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
   std::vector<cv::Mat> rvecs, tvecs;
   if (planar) {
     try {
-      cv::solvePnPGeneric(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvecs, tvecs, false,
-                          cv::SOLVEPNP_IPPE);
+      RigidTransform plane_from_world;
+      const std::vector<cv::Point3f> in_plane = in_best_plane(in_points, plane_from_world);
+      cv::solvePnPGeneric(in_plane, in_pixels, K_of(camera), camera.distortion_mat(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
+      for (std::size_t k = 0; k < rvecs.size(); ++k) {
+        cv::Mat r, t;
+        rvecs[k].convertTo(r, CV_64F);
+        tvecs[k].convertTo(t, CV_64F);
+        const RigidTransform cam_from_world =
+            RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3))) * plane_from_world;
+        rvecs[k] = cv::Mat(cam_from_world.rodrigues()).clone();
+        tvecs[k] = cv::Mat(cam_from_world.t).clone();
+      }
     } catch (const cv::Exception&) {
       rvecs.clear();  // IPPE refuses degenerate input; the other checks still apply
       tvecs.clear();
