@@ -466,43 +466,10 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<
   std::vector<cv::Point2f> projected;
   cv::projectPoints(map.points, cam_from_world.rodrigues(), cam_from_world.t, K_of(map.camera),
                     map.camera.distortion_mat(), projected);
-  const cv::Size image = map.camera.image_size;
-  const KeypointGrid grid(keypoints, image, options_.guided_radius_px);
-  std::vector<Match> out;
-  for (std::size_t j = 0; j < projected.size(); ++j) {
-    const cv::Vec3d pc = cam_from_world.apply(cv::Vec3d(map.points[j].x, map.points[j].y, map.points[j].z));
-    const cv::Point2f& p = projected[j];
-    if (!(pc[2] > 0) || p.x < 0 || p.y < 0 || p.x >= image.width || p.y >= image.height) continue;
-    float best = 1e30f, second = 1e30f;
-    int best_i = -1;
-    grid.near(p, [&](int i) {
-      if (options_.laplacian_sign_culling && sign_bucket(keypoints[i]) != sign_bucket(map.keypoints[j])) return false;
-      const float d = static_cast<float>(cv::norm(descriptors.row(i), map.descriptors.row(static_cast<int>(j)), norm_));
-      if (d < best) {
-        second = best;
-        best = d;
-        best_i = i;
-      } else if (d < second) {
-        second = d;
-      }
-      return false;
-    });
-    if (best_i < 0 || best > max_distance || !(best < options_.guided_ratio * second || second == 1e30f)) continue;
-    out.push_back({best_i, static_cast<int>(j), best});
-  }
-  // A frame keypoint serves one map point: keep the closest.
-  std::unordered_map<int, std::size_t> by_frame;
-  std::vector<Match> unique;
-  for (const Match& m : out) {
-    auto it = by_frame.find(m.frame);
-    if (it == by_frame.end()) {
-      by_frame[m.frame] = unique.size();
-      unique.push_back(m);
-    } else if (m.distance < unique[it->second].distance) {
-      unique[it->second] = m;
-    }
-  }
-  return unique;
+  // One radius for every map point: the pose is an accepted one, not a weak seed.
+  const std::vector<double> radius(projected.size(), options_.guided_radius_px);
+  return guided_match_radii(keypoints, descriptors, cam_from_world, projected, radius, options_.guided_radius_px,
+                            max_distance);
 }
 
 std::vector<PoseEstimator::Match> PoseEstimator::guided_match_radii(const std::vector<cv::KeyPoint>& keypoints,

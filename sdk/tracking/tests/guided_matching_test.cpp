@@ -12,6 +12,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/tracking/pose_estimator.hpp"
+#include "test_camera.hpp"
 
 namespace gridlight {
 namespace {
@@ -19,13 +20,7 @@ namespace {
 constexpr int kCols = 18, kRows = 14, kDims = 64;
 constexpr double kSpacingMm = 40.0, kDepthMm = 1000.0;
 
-CameraIntrinsics camera() {
-  CameraIntrinsics c;
-  c.image_size = {640, 480};
-  c.fx = c.fy = 600.0;
-  c.cx = 319.5, c.cy = 239.5;
-  return c;
-}
+CameraIntrinsics camera() { return test_support::vga_camera(); }
 
 cv::Mat unit_row(cv::RNG& rng) {
   cv::Mat r(1, kDims, CV_32F);

@@ -10,17 +10,12 @@
 #include <vector>
 
 #include "gridlight/tracking/pose_estimator.hpp"
+#include "test_camera.hpp"
 
 namespace gridlight {
 namespace {
 
-CameraIntrinsics camera() {
-  CameraIntrinsics c;
-  c.image_size = {640, 480};
-  c.fx = c.fy = 600.0;
-  c.cx = 319.5, c.cy = 239.5;
-  return c;
-}
+CameraIntrinsics camera() { return test_support::vga_camera(); }
 
 struct Patch {
   std::vector<cv::Point3f> points;
