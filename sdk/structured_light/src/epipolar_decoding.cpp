@@ -240,16 +240,17 @@ int decode_islands(const std::vector<StripeCurve>& vcurves, const std::vector<St
   std::vector<char> placed(n_parts, 0);
   std::vector<int> support(n_parts, 0);  // crossings agreeing with a part's offset when placed
   for (const auto& component : components) {
-    // Named copies: a lambda may not capture structured bindings in C++17.
-    const int r = component.first;
+    // A named reference: a lambda may not capture structured bindings in C++17.
     const std::vector<int>& members = component.second;
-    int n_edges = 0, anchor = members.front();
+    // The island's crossings, each once (through its vertical part).
+    std::vector<int> island_edges;
+    int anchor = members.front();
     for (int m : members) {
-      n_edges += static_cast<int>(edges_of[m].size());
+      for (int ei : edges_of[m])
+        if (edges[ei].v == m) island_edges.push_back(ei);
       if (edges_of[m].size() > edges_of[anchor].size()) anchor = m;
     }
-    n_edges /= 2;
-    if (n_edges < params.island_min_crossings) continue;
+    if (static_cast<int>(island_edges.size()) < params.island_min_crossings) continue;
     // Places the island from the anchor's offset outwards; each newly reached part takes the
     // offset most of its crossings with placed parts allow. Parts no line reaches, or whose
     // stripes would fall outside the projected ones, stay unplaced. The score: crossings between
@@ -313,8 +314,9 @@ int decode_islands(const std::vector<StripeCurve>& vcurves, const std::vector<St
         // stripe linked across an occlusion edge, would pass on unseen.)
         confirmed[m] = m == anchor || (part_known > 0 ? 2 * part_matches >= part_known : support[m] >= 2);
       }
-      for (const Edge& e : edges) {
-        if (find(e.v) != r || !placed[e.v] || !placed[e.h]) continue;
+      for (int ei : island_edges) {
+        const Edge& e = edges[ei];
+        if (!placed[e.v] || !placed[e.h]) continue;
         ++placed_edges;
         on_line += fits(e, relative_of(e.v, e.crossing) + result[e.v], relative_of(e.h, e.crossing) + result[e.h]);
       }
