@@ -198,27 +198,46 @@ TrackingReason verdict(const RefinedPose& pose, const std::vector<cv::Point3f>& 
 
 namespace {
 
-// IPPE gives a planar pose's two solutions, but only for exactly coplanar points: for a scanned
-// board, planar to a millimetre or so, OpenCV's solvePnPGeneric returns no solution at all (and
-// points merely projected onto their plane in world coordinates are still not coplanar enough
-// in float). So the points are expressed in their least-squares plane's own frame, with z = 0
-// exactly, and the two solutions are mapped back: starting points, refined on the real points.
-// `plane_from_world` receives that frame.
-std::vector<cv::Point3f> in_best_plane(const std::vector<cv::Point3f>& points, RigidTransform& plane_from_world) {
+// The least-squares plane of a point set (PCA): its centroid, its axes from the largest spread
+// to the smallest (rows of `axes`; the last is the normal) and the variance along each.
+struct PlaneFit {
+  cv::Vec3d centroid;
+  cv::Matx33d axes;
+  cv::Vec3d variance;
+  cv::Vec3d axis(int k) const { return {axes(k, 0), axes(k, 1), axes(k, 2)}; }
+  // Nearly planar: the spread off the plane at most `fraction` of the largest one in it.
+  bool thin(double fraction) const { return variance[2] <= fraction * fraction * variance[0]; }
+  // The plane's own frame: x and y along the in-plane axes, z along the normal, right-handed.
+  RigidTransform plane_from_world() const {
+    cv::Matx33d R = axes;
+    if (cv::determinant(R) < 0) {
+      for (int c = 0; c < 3; ++c) R(2, c) = -R(2, c);
+    }
+    return {R, -(R * centroid)};
+  }
+};
+
+PlaneFit fit_plane(const std::vector<cv::Point3f>& points) {
   cv::Mat data(static_cast<int>(points.size()), 3, CV_64F);
   for (int k = 0; k < data.rows; ++k) {
     data.at<double>(k, 0) = points[k].x, data.at<double>(k, 1) = points[k].y, data.at<double>(k, 2) = points[k].z;
   }
   const cv::PCA pca(data, cv::noArray(), cv::PCA::DATA_AS_ROW);
-  cv::Matx33d R;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R(r, c) = pca.eigenvectors.at<double>(r, c);
-  if (cv::determinant(R) < 0) {
-    for (int c = 0; c < 3; ++c) R(2, c) = -R(2, c);
+  PlaneFit fit;
+  fit.centroid = cv::Vec3d(pca.mean.at<double>(0), pca.mean.at<double>(1), pca.mean.at<double>(2));
+  for (int r = 0; r < 3; ++r) {
+    fit.variance[r] = pca.eigenvalues.at<double>(r);
+    for (int c = 0; c < 3; ++c) fit.axes(r, c) = pca.eigenvectors.at<double>(r, c);
   }
-  const cv::Vec3d mean(pca.mean.at<double>(0), pca.mean.at<double>(1), pca.mean.at<double>(2));
-  plane_from_world.R = R;
-  plane_from_world.t = -(R * mean);
+  return fit;
+}
+
+// IPPE gives a planar pose's two solutions, but only for exactly coplanar points: for a scanned
+// board, planar to a millimetre or so, OpenCV's solvePnPGeneric returns no solution at all (and
+// points merely projected onto their plane in world coordinates are still not coplanar enough
+// in float). So the points are expressed in their plane's own frame, with z = 0 exactly; the two
+// solutions, mapped back, are starting points, refined on the real points.
+std::vector<cv::Point3f> in_plane_frame(const std::vector<cv::Point3f>& points, const RigidTransform& plane_from_world) {
   std::vector<cv::Point3f> in_plane;
   in_plane.reserve(points.size());
   for (const cv::Point3f& p : points) {
@@ -226,20 +245,6 @@ std::vector<cv::Point3f> in_best_plane(const std::vector<cv::Point3f>& points, R
     in_plane.emplace_back(static_cast<float>(q[0]), static_cast<float>(q[1]), 0.0f);
   }
   return in_plane;
-}
-
-bool nearly_planar(const std::vector<cv::Point3f>& points, const std::vector<int>& subset, double fraction) {
-  if (subset.size() < 4) return false;
-  cv::Mat data(static_cast<int>(subset.size()), 3, CV_64F);
-  for (int k = 0; k < data.rows; ++k) {
-    const cv::Point3f& p = points[subset[k]];
-    data.at<double>(k, 0) = p.x, data.at<double>(k, 1) = p.y, data.at<double>(k, 2) = p.z;
-  }
-  cv::Mat covar, mean, eigenvalues;
-  cv::calcCovarMatrix(data, covar, mean, cv::COVAR_NORMAL | cv::COVAR_ROWS);
-  cv::eigen(covar, eigenvalues);
-  const double largest = eigenvalues.at<double>(0), smallest = eigenvalues.at<double>(2);
-  return smallest <= fraction * fraction * largest;
 }
 
 // Frame keypoints bucketed on a grid of radius-sized cells, so that the keypoints within the
@@ -286,19 +291,20 @@ class KeypointGrid {
 
 TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                                    const CameraIntrinsics& camera, const PoseEstimatorOptions& o, RefinedPose& pose) {
-  const bool planar = nearly_planar(points, pose.inliers, o.planar_thickness_fraction);
-  if (!planar && !o.second_opinion) return TrackingReason::kNone;
   std::vector<cv::Point3f> in_points;
   std::vector<cv::Point2f> in_pixels;
   for (int i : pose.inliers) {
     in_points.push_back(points[i]);
     in_pixels.push_back(pixels[i]);
   }
+  const PlaneFit plane = in_points.size() >= 4 ? fit_plane(in_points) : PlaneFit{};
+  const bool planar = in_points.size() >= 4 && plane.thin(o.planar_thickness_fraction);
+  if (!planar && !o.second_opinion) return TrackingReason::kNone;
   std::vector<cv::Mat> rvecs, tvecs;
   if (planar) {
     try {
-      RigidTransform plane_from_world;
-      const std::vector<cv::Point3f> in_plane = in_best_plane(in_points, plane_from_world);
+      const RigidTransform plane_from_world = plane.plane_from_world();
+      const std::vector<cv::Point3f> in_plane = in_plane_frame(in_points, plane_from_world);
       cv::solvePnPGeneric(in_plane, in_pixels, K_of(camera), camera.distortion_mat(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
       for (std::size_t k = 0; k < rvecs.size(); ++k) {
         cv::Mat r, t;
@@ -521,6 +527,18 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match_radii(const std::v
   return unique;
 }
 
+void PoseEstimator::correspondences(const std::vector<Match>& matches, const std::vector<cv::KeyPoint>& keypoints,
+                                    std::vector<cv::Point3f>& points, std::vector<cv::Point2f>& pixels) const {
+  points.clear();
+  pixels.clear();
+  points.reserve(matches.size());
+  pixels.reserve(matches.size());
+  for (const Match& m : matches) {
+    points.push_back(map_->points[m.map]);
+    pixels.push_back(keypoints[m.frame].pt);
+  }
+}
+
 PoseEstimator::WeakSeedPose PoseEstimator::weak_seed_pose(const std::vector<cv::KeyPoint>& keypoints,
                                                           const cv::Mat& descriptors, const RefinedPose& seed,
                                                           const std::vector<cv::Point3f>& seed_points,
@@ -567,10 +585,7 @@ PoseEstimator::WeakSeedPose PoseEstimator::weak_seed_pose(const std::vector<cv::
     if (static_cast<int>(guided.size()) < options_.weak_min_inliers) return out;
     std::vector<cv::Point3f> g_points;
     std::vector<cv::Point2f> g_pixels;
-    for (const Match& m : guided) {
-      g_points.push_back(map.points[m.map]);
-      g_pixels.push_back(keypoints[m.frame].pt);
-    }
+    correspondences(guided, keypoints, g_points, g_pixels);
     // RANSAC again: the guided matches near a seed that is a little off hold wrong neighbours,
     // which LM alone would average in. Starting from the seed keeps it local.
     cv::Mat rvec(pose.rodrigues()), tvec(pose.t), inliers;
@@ -649,23 +664,14 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
                                                               PoseTrace* trace) const {
   const SurfaceMap& map = *map_;
   if (inlier_points.size() < 4 || candidates.empty()) return std::nullopt;
-  std::vector<int> all(inlier_points.size());
-  for (std::size_t k = 0; k < all.size(); ++k) all[k] = static_cast<int>(k);
   // The twin test's notion of planar; its default when that test is turned off (a turn about the
   // normal is a symmetry only of a plane, whatever the twin test does).
   const double thickness = options_.planar_thickness_fraction > 0 ? options_.planar_thickness_fraction : 0.15;
-  if (!nearly_planar(inlier_points, all, thickness)) return std::nullopt;
+  const PlaneFit plane = fit_plane(inlier_points);
+  if (!plane.thin(thickness)) return std::nullopt;
   // The inliers' plane (world frame): centroid and normal, and an in-plane basis.
-  cv::Mat data(static_cast<int>(inlier_points.size()), 3, CV_64F);
-  for (int k = 0; k < data.rows; ++k) {
-    data.at<double>(k, 0) = inlier_points[k].x, data.at<double>(k, 1) = inlier_points[k].y;
-    data.at<double>(k, 2) = inlier_points[k].z;
-  }
-  cv::PCA pca(data, cv::noArray(), cv::PCA::DATA_AS_ROW);
-  const cv::Vec3d c(pca.mean.at<double>(0), pca.mean.at<double>(1), pca.mean.at<double>(2));
-  const cv::Vec3d e1(pca.eigenvectors.at<double>(0, 0), pca.eigenvectors.at<double>(0, 1), pca.eigenvectors.at<double>(0, 2));
-  const cv::Vec3d n = cv::normalize(cv::Vec3d(pca.eigenvectors.at<double>(2, 0), pca.eigenvectors.at<double>(2, 1),
-                                              pca.eigenvectors.at<double>(2, 2)));
+  const cv::Vec3d c = plane.centroid, e1 = plane.axis(0);
+  const cv::Vec3d n = cv::normalize(plane.axis(2));
   const cv::Vec3d u = cv::normalize(e1 - n * n.dot(e1)), v = n.cross(u);
   std::vector<double> depth;
   for (const cv::Point3f& p : inlier_points) depth.push_back(winner.apply(cv::Vec3d(p.x, p.y, p.z))[2]);
@@ -772,10 +778,7 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     if (guided.size() >= 4) {
       std::vector<cv::Point3f> g_points;
       std::vector<cv::Point2f> g_pixels;
-      for (const Match& m : guided) {
-        g_points.push_back(map.points[m.map]);
-        g_pixels.push_back(keypoints[m.frame].pt);
-      }
+      correspondences(guided, keypoints, g_points, g_pixels);
       RefinedPose g = refine_pose(g_points, g_pixels, map.camera, rival.cam_from_world,
                                   options_.ransac_threshold_px, options_.lm_iterations);
       if (g.inliers.size() > rival.inliers.size()) rival = std::move(g);
@@ -871,10 +874,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   std::vector<cv::Point3f> points;
   std::vector<cv::Point2f> pixels;
-  for (const Match& m : matches) {
-    points.push_back(map_->points[m.map]);
-    pixels.push_back(keypoints[m.frame].pt);
-  }
+  correspondences(matches, keypoints, points, pixels);
   cv::Mat rvec, tvec, inliers;
   bool found = false;
   try {
@@ -919,10 +919,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
       if (static_cast<int>(support.size()) < options_.min_inliers) break;
       std::vector<cv::Point3f> s_points;
       std::vector<cv::Point2f> s_pixels;
-      for (const Match& m : support) {
-        s_points.push_back(map_->points[m.map]);
-        s_pixels.push_back(keypoints[m.frame].pt);
-      }
+      correspondences(support, keypoints, s_points, s_pixels);
       RefinedPose s = refine_pose(s_points, s_pixels, map_->camera, pose,
                                   options_.ransac_threshold_px, options_.lm_iterations);
       pose = s.cam_from_world;
@@ -1041,10 +1038,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
       if (guided.size() < 4) break;
       std::vector<cv::Point3f> g_points;
       std::vector<cv::Point2f> g_pixels;
-      for (const Match& m : guided) {
-        g_points.push_back(map_->points[m.map]);
-        g_pixels.push_back(keypoints[m.frame].pt);
-      }
+      correspondences(guided, keypoints, g_points, g_pixels);
       RefinedPose g = refine_pose(g_points, g_pixels, map_->camera, refined.cam_from_world,
                                   options_.ransac_threshold_px, options_.lm_iterations);
       // Keep the guided result only when it has more support than the pose it started from.

@@ -275,6 +275,9 @@ class PoseEstimator {
                                       const RigidTransform& cam_from_world) const;
   std::vector<Match> guided_match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                   const RigidTransform& cam_from_world, float max_distance) const;
+  // The map points and frame keypoint positions of `matches`, in their order.
+  void correspondences(const std::vector<Match>& matches, const std::vector<cv::KeyPoint>& keypoints,
+                       std::vector<cv::Point3f>& points, std::vector<cv::Point2f>& pixels) const;
   // Step 2c's matching: each map point within its own radius (`radius`, one per map point; <= 0:
   // left out) of its projection; the grid's cell is `max_radius`.
   std::vector<Match> guided_match_radii(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
