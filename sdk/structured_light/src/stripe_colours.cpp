@@ -18,6 +18,21 @@ float hue_diff(float a, float b) {
 constexpr float kMinChroma = 15.0f;       // 8-bit levels summed over 5 px: below, a sample carries no hue
 constexpr float kMinCentreGap = 25.0f;    // degrees between neighbouring class centres
 
+// The class of a sample's colour: the nearest of the four hue centres; -1 when the sample has
+// too little chroma to carry a hue.
+int colour_class(const StripeSample& s, const std::vector<float>& centres) {
+  float chroma = 0;
+  const float h = hue_degrees(s.colour, &chroma);
+  if (chroma < kMinChroma) return -1;
+  int best = 0;
+  float best_d = 1e9f;
+  for (int k = 0; k < 4; ++k) {
+    const float d = std::abs(hue_diff(h, centres[k]));
+    if (d < best_d) best_d = d, best = k;
+  }
+  return best;
+}
+
 }  // namespace
 
 float hue_degrees(const cv::Vec3f& bgr, float* chroma) {
@@ -109,15 +124,8 @@ std::vector<float> classify_curve_colours(std::vector<StripeCurve>& curves, cons
     for (int pass = 0; pass < 2 && total == 0; ++pass) {
       for (const StripeSample& s : curve.samples) {
         if (pass == 0 && !s.clean) continue;
-        float chroma = 0;
-        const float h = hue_degrees(s.colour, &chroma);
-        if (chroma < kMinChroma) continue;
-        int best = 0;
-        float best_d = 1e9f;
-        for (int k = 0; k < 4; ++k) {
-          const float d = std::abs(hue_diff(h, centres[k]));
-          if (d < best_d) best_d = d, best = k;
-        }
+        const int best = colour_class(s, centres);
+        if (best < 0) continue;
         ++votes[best];
         ++total;
       }
@@ -160,20 +168,8 @@ int split_at_colour_changes(std::vector<StripeCurve>& curves, const std::vector<
     // Class of each clean, coloured sample (-1 otherwise).
     const int n = static_cast<int>(curve.samples.size());
     std::vector<int> cls(n, -1);
-    for (int k = 0; k < n; ++k) {
-      const StripeSample& s = curve.samples[k];
-      if (!s.clean) continue;
-      float chroma = 0;
-      const float h = hue_degrees(s.colour, &chroma);
-      if (chroma < kMinChroma) continue;
-      int best = 0;
-      float best_d = 1e9f;
-      for (int c = 0; c < 4; ++c) {
-        const float d = std::abs(hue_diff(h, centres[c]));
-        if (d < best_d) best_d = d, best = c;
-      }
-      cls[k] = best;
-    }
+    for (int k = 0; k < n; ++k)
+      if (curve.samples[k].clean) cls[k] = colour_class(curve.samples[k], centres);
     // Majority over the `window` coloured samples around each one: single misread samples do not
     // cut a curve.
     std::vector<int> coloured;
