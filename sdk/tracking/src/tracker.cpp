@@ -3,7 +3,9 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gridlight/core/error.hpp"
 
@@ -20,6 +22,7 @@ void KltOptions::check() const {
   if (max_points < 8) throw InvalidArgument("klt: max_points must be >= 8");
   if (!(threshold_px > 0)) throw InvalidArgument("klt: threshold_px must be > 0");
   if (!(max_rms_px > 0)) throw InvalidArgument("klt: max_rms_px must be > 0");
+  if (!(max_position_sigma_percent > 0)) throw InvalidArgument("klt: max_position_sigma_percent must be > 0");
 }
 
 void TrackerOptions::check() const {
@@ -182,15 +185,28 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   r.matches = static_cast<int>(pixels.size());
   const double needed =
       options_.klt.min_inlier_fraction * std::min(detection_inliers_, options_.klt.max_points);
-  if (r.matches < options_.pose.min_inliers || r.matches < needed) return std::nullopt;
+  // KLT carries only a well-supported pose (TRACKING, good_inliers or more): a few followed points
+  // drift together, and from a weak detection (30 inliers, 1 deg off) a run of LIMITED KLT frames
+  // drifted to 5.5 % off (orbit frames 173-180). A weak pose is detected afresh every frame.
+  const int min_followed = std::max(options_.pose.min_inliers, options_.pose.good_inliers);
+  if (r.matches < min_followed || r.matches < needed) return std::nullopt;
   PoseEstimatorOptions limits = options_.pose;
   limits.ransac_threshold_px = options_.klt.threshold_px;
   limits.max_rms_px = options_.klt.max_rms_px;
-  const RefinedPose refined = refine_pose(points, pixels, map_.camera, *previous_pose_, limits.ransac_threshold_px,
+  limits.max_position_sigma_percent = options_.klt.max_position_sigma_percent;
+  // Start from a pose fitted to all the followed points, not from the last pose: under a fast
+  // motion only a few bunched points lie within the threshold of the last pose, and refining on
+  // those alone settled in a wrong pose that 90 % of the points then fitted at ~1 px (shake frames
+  // 40 and 164: 9-11 of ~100 points near the last pose, 1.6-3.0 deg off). The points have passed
+  // the forward-backward check, so the few wrong ones only pull this start a little; the
+  // thresholded rounds below drop them.
+  const RefinedPose start = refine_pose(points, pixels, map_.camera, *previous_pose_,
+                                        std::numeric_limits<double>::infinity(), limits.lm_iterations);
+  const RefinedPose refined = refine_pose(points, pixels, map_.camera, start.cam_from_world, limits.ransac_threshold_px,
                                           limits.lm_iterations);
   timer.lap(r.timings, "pnp");
   if (verdict(refined, points, pixels, r.matches, map_.camera, limits) != TrackingReason::kNone ||
-      refined.inliers.size() < needed) {
+      refined.inliers.size() < needed || static_cast<int>(refined.inliers.size()) < min_followed) {
     return std::nullopt;  // not a failure of the frame: detect instead
   }
   r.inliers = static_cast<int>(refined.inliers.size());

@@ -61,9 +61,10 @@ const char* to_string(SequenceKind kind) {
   return "?";
 }
 
-SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling) {
+SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling, const std::string& scene_text) {
   rig_ = sim::default_rig().rig;
-  const sim::LoadedScene scene = sim::parse_scene(sim::textured_head_scene_text(), "tracking head scene", data_dir);
+  const sim::LoadedScene scene = sim::parse_scene(scene_text.empty() ? sim::textured_head_scene_text() : scene_text,
+                                                  "tracking head scene", data_dir);
   // The sequences orbit the head wherever the preset places it.
   const auto head = std::find_if(scene.scene.objects.begin(), scene.scene.objects.end(),
                                  [](const sim::SceneObject& o) { return o.name == "head"; });

@@ -60,9 +60,10 @@ TEST_P(SequenceTest, MeetsTheBars) {
     EXPECT_LE(r.median_position_percent, 0.5);
     // The bar is 98 % and is MISSED on the Scanner's map (docs/tracking.md): the scan covers the
     // lit lower part of the view (~25 % of the pixels), so the map has ~270 points, and the orbit's
-    // far ends leave too few of them matchable. Measured on decoder 08b0036 (detection only / KLT):
-    // orbit 13 / 13, push-pull 19 / 19, shake 23 / 24, occlusion 20 / 21 of 24 (decoder fc3e9bd:
-    // 14 / 14, 21 / 22, 23 / 24, 19 / 19); asserted a frame or more below.
+    // far ends leave too few of them matchable. Measured on the final decoder with KLT started from
+    // all the followed points (detection only / KLT): orbit 14 / 14, push-pull 19 / 19, shake
+    // 22 / 23, occlusion 21 / 22 of 24 (decoder 08b0036: 13 / 13, 19 / 19, 23 / 24, 20 / 21);
+    // asserted a frame or more below.
     const double floor = kind == SequenceKind::kOrbit      ? 12.0 / 24
                          : kind == SequenceKind::kOcclusion ? 18.0 / 24
                          : kind == SequenceKind::kPushPull  ? 18.0 / 24

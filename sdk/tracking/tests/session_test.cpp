@@ -339,6 +339,33 @@ TEST(PoseSigma, ShrinksWithTheSpreadOfTheInliers) {
   EXPECT_FALSE(std::isfinite(pose_sigma(too_few, {{0, 0, 1000}, {1, 0, 1000}, {0, 1, 1000}}, camera).rotation_deg));
 }
 
+// Through the shake's jerks (up to ~10 px of median flow a frame) only a few bunched points lie
+// within KLT's 3 px of the last pose; the KLT pose starts from all the followed points instead.
+// Refined from the last pose, frames 40 and 164 of the 300-frame shake were posed 1.6 and 3.0 deg
+// (3.4 and 6.4 %) off on the Scanner's map.
+TEST(Session, KltPosesThroughTheShakesJerksStayRight) {
+  SessionOptions o;
+  o.tracker.klt.enabled = true;
+  const auto session = tracking_testing::make_scanned_session(world(), o, tracking_testing::MapSource::kScanner);
+  const auto plan = world().plan(SequenceKind::kShake, 300);
+  int klt = 0;
+  for (int first : {34, 158}) {
+    session->reset();
+    for (int i = first; i < first + 10; ++i) {
+      const auto frame = world().render(plan, SequenceKind::kShake, i);
+      const FrameResult r = session->track(frame.image);
+      if (!r.has_pose() || r.source != PoseSource::kKlt) continue;
+      ++klt;
+      const RigidTransform& truth = *frame.truth;
+      const double position_percent =
+          100.0 * cv::norm(r.cam_from_world->inverse().t - truth.inverse().t) / frame.distance;
+      EXPECT_LT(rotation_error_deg(*r.cam_from_world, truth), 1.0) << "frame " << i;
+      EXPECT_LT(position_percent, 2.0) << "frame " << i;
+    }
+  }
+  EXPECT_GE(klt, 8);
+}
+
 TEST(Tracker, WorksWithAnyFeature2D) {
   // The tracker is written against cv::Feature2D: SIFT (float) and ORB (binary) maps track too.
   for (cv::Ptr<cv::Feature2D> det : {cv::Ptr<cv::Feature2D>(cv::SIFT::create(1500)),

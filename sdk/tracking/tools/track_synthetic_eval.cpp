@@ -11,7 +11,7 @@
 // --smoothing 1 turns on SessionOptions::smoothing (PoseSmoother; --smooth-min-gain G,
 // --smooth-velocity-gain B, --smooth-follow S set its options); each line then also gives the
 // jitter, the error of the frame-to-frame motion, to compare with the unsmoothed sessions.
-//                                  [--dump DIR] [--csv FILE]
+//                                  [--dump DIR] [--csv FILE] [--scene SCENE.yml]
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <vector>
 #include <set>
@@ -36,7 +37,7 @@ int main(int argc, char** argv) {
   const SurfaceMapOptions map_defaults;
   double ext_gap = map_defaults.extension_gap_spacings, ext_radius = map_defaults.extension_radius_spacings;
   PoseSmoothingOptions smooth;
-  std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner";
+  std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner", scene_file;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--frames") frames = std::atoi(v.c_str());
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
     else if (a == "--only") only = v;
     else if (a == "--supersampling") supersampling = std::atoi(v.c_str());
     else if (a == "--map") map = v;
+    else if (a == "--scene") scene_file = v;
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
     else {
@@ -63,7 +65,16 @@ int main(int argc, char** argv) {
     return 2;
   }
   const MapSource source = map == "scanner" ? MapSource::kScanner : MapSource::kGroundTruthDepth;
-  const SyntheticWorld world(GRIDLIGHT_DATA_DIR, supersampling);
+  std::string scene_text;
+  if (!scene_file.empty()) {
+    std::ifstream in(scene_file);
+    if (!in) {
+      std::fprintf(stderr, "--scene: cannot read %s\n", scene_file.c_str());
+      return 2;
+    }
+    scene_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const SyntheticWorld world(GRIDLIGHT_DATA_DIR, supersampling, scene_text);
   const sim::RenderedFrame ref = world.reference();
   if (!dump.empty()) cv::imwrite(dump + "/reference.png", ref.image);
   std::ofstream out;
