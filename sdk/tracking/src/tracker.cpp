@@ -3,7 +3,6 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
-#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -185,11 +184,7 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   r.matches = static_cast<int>(pixels.size());
   const double needed =
       options_.klt.min_inlier_fraction * std::min(detection_inliers_, options_.klt.max_points);
-  // KLT carries only a well-supported pose (TRACKING, good_inliers or more): a few followed points
-  // drift together, and from a weak detection (30 inliers, 1 deg off) a run of LIMITED KLT frames
-  // drifted to 5.5 % off (orbit frames 173-180). A weak pose is detected afresh every frame.
-  const int min_followed = std::max(options_.pose.min_inliers, options_.pose.good_inliers);
-  if (r.matches < min_followed || r.matches < needed) return std::nullopt;
+  if (r.matches < options_.pose.min_inliers || r.matches < needed) return std::nullopt;
   PoseEstimatorOptions limits = options_.pose;
   limits.ransac_threshold_px = options_.klt.threshold_px;
   limits.max_rms_px = options_.klt.max_rms_px;
@@ -206,7 +201,7 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
                                           limits.lm_iterations);
   timer.lap(r.timings, "pnp");
   if (verdict(refined, points, pixels, r.matches, map_.camera, limits) != TrackingReason::kNone ||
-      refined.inliers.size() < needed || static_cast<int>(refined.inliers.size()) < min_followed) {
+      refined.inliers.size() < needed) {
     return std::nullopt;  // not a failure of the frame: detect instead
   }
   r.inliers = static_cast<int>(refined.inliers.size());

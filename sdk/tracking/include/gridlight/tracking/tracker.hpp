@@ -36,7 +36,6 @@ struct KltOptions {
   bool enabled = false;
   int detection_interval = 8;     // a full detection at least every this many frames
   double min_inlier_fraction = 0.6;  // of the last detection's inliers, else detect again
-  // A KLT pose also needs PoseEstimatorOptions::good_inliers inliers: LIMITED poses are detected.
   int window_px = 15;
   int pyramid_levels = 2;
   // At most this many inliers are followed (evenly subsampled): the pose needs tens, not hundreds.
@@ -50,8 +49,8 @@ struct KltOptions {
   // Predicted position uncertainty (PoseSigma, % of the distance) a KLT pose may have; above it the
   // frame is detected. Tighter than a detection's PoseEstimatorOptions::max_position_sigma_percent
   // (2 %): the errors of a run of up to detection_interval KLT frames add up, each refined from the
-  // last (shake frames 209-214: 1.0-1.4 % sigma, drifting to 4.7 % off in six frames; right KLT
-  // poses have ~0.1 %).
+  // last (shake frames 209-214: 1.0-1.4 % sigma, drifting to 4.7 % off in six frames; orbit frames
+  // 174-180, 27-30 points, to 5.5 %; right KLT poses have ~0.1 %).
   double max_position_sigma_percent = 0.75;
   // Throws InvalidArgument naming the field.
   void check() const;
