@@ -62,7 +62,7 @@ TEST_P(SequenceTest, MeetsTheBars) {
     // lit lower part of the view (~25 % of the pixels), so the map has ~270 points, and the orbit's
     // far ends leave too few of them matchable. Measured on the final decoder with KLT started from
     // all the followed points (detection only / KLT): orbit 14 / 14, push-pull 19 / 19, shake
-    // 22 / 23, occlusion 21 / 22 of 24 (decoder 08b0036: 13 / 13, 19 / 19, 23 / 24, 20 / 21);
+    // 22 / 23, occlusion 21 / 23 of 24 (decoder 08b0036: 13 / 13, 19 / 19, 23 / 24, 20 / 21);
     // asserted a frame or more below.
     const double floor = kind == SequenceKind::kOrbit      ? 12.0 / 24
                          : kind == SequenceKind::kOcclusion ? 18.0 / 24
