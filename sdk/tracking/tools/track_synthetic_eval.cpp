@@ -12,6 +12,7 @@
 // --smooth-velocity-gain B, --smooth-follow S set its options); each line then also gives the
 // jitter, the error of the frame-to-frame motion, to compare with the unsmoothed sessions.
 //                                  [--dump DIR] [--csv FILE] [--scene SCENE.yml]
+//                                  [--max-pos-sigma PERCENT]
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
   double ext_gap = map_defaults.extension_gap_spacings, ext_radius = map_defaults.extension_radius_spacings;
   PoseSmoothingOptions smooth;
   std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner", scene_file;
+  double max_pos_sigma = -1;  // < 0: the default of PoseEstimatorOptions
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--frames") frames = std::atoi(v.c_str());
@@ -53,6 +55,7 @@ int main(int argc, char** argv) {
     else if (a == "--supersampling") supersampling = std::atoi(v.c_str());
     else if (a == "--map") map = v;
     else if (a == "--scene") scene_file = v;
+    else if (a == "--max-pos-sigma") max_pos_sigma = std::atof(v.c_str());
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
     else {
@@ -102,6 +105,7 @@ int main(int argc, char** argv) {
     options.smoothing.enabled = smooth_modes[m] != 0;
     options.map.extension_gap_spacings = ext_gap;
     options.map.extension_radius_spacings = ext_radius;
+    if (max_pos_sigma >= 0) options.tracker.pose.max_position_sigma_percent = max_pos_sigma;
     sessions.push_back(make_scanned_session(world, options, source, &scan));
     raw.push_back(sessions.back().get());
   }
