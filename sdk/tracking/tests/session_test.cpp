@@ -285,6 +285,9 @@ TEST(Session, OptionsAreChecked) {
   o.tracker.klt.window_px = 4;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
   o = {};
+  o.tracker.klt.max_position_sigma_percent = 0;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
   o.frame_features.extended = true;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
   o = {};
