@@ -6,10 +6,11 @@
 //  - frame check (too dark / too blurred -> no detection, no pose);
 //  - if KLT is on and the previous frame was posed: the previous frame's inliers are followed into
 //    this frame by pyramidal Lucas-Kanade (forward-backward checked), each still tied to its map
-//    point, and the pose is refined from the previous one (LM) on them. The result is kept when it
-//    passes the same checks as a detection and keeps at least `klt_min_inlier_fraction` of the
-//    inliers of the last detection; otherwise, and at least every `detection_interval` frames, a
-//    full detection runs;
+//    point; LM fits the pose to all of them, starting from the previous pose, then refines it on
+//    those within `threshold_px`. The result is kept when it passes the same checks as a
+//    detection, keeps at least `min_inlier_fraction` of the inliers of the last detection and is
+//    predicted within `max_position_sigma_percent`; otherwise, and at least every
+//    `detection_interval` frames, a full detection runs;
 //  - full detection: detector + PoseEstimator (match, RANSAC, LM, checks). From LOST or
 //    INITIALIZING this runs on every frame (relocalisation).
 // A frame never inherits a pose it did not earn: when the checks fail the result has no pose.
