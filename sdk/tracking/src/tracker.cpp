@@ -12,6 +12,9 @@ namespace gridlight {
 
 void KltOptions::check() const {
   if (detection_interval < 1) throw InvalidArgument("klt: detection_interval must be >= 1");
+  if (max_frames_without_detection < detection_interval) {
+    throw InvalidArgument("klt: max_frames_without_detection must be >= detection_interval");
+  }
   if (!(min_inlier_fraction >= 0 && min_inlier_fraction <= 1)) {
     throw InvalidArgument("klt: min_inlier_fraction must be in [0, 1]");
   }
@@ -98,10 +101,26 @@ FrameResult Tracker::track(const cv::Mat& frame) {
     result.reason = quality.reason;
     result.timings.add("check", check_ms);
   } else {
-    const bool klt_allowed = options_.klt.enabled && !options_.independent && previous_pose_ &&
-                             frames_since_detection_ + 1 < options_.klt.detection_interval;
-    std::optional<FrameResult> klt = klt_allowed ? track_klt(grey) : std::nullopt;
-    result = klt ? *klt : track_detection(grey);
+    const bool can_follow = options_.klt.enabled && !options_.independent && previous_pose_.has_value();
+    const bool detection_due = frames_since_detection_ + 1 >= options_.klt.detection_interval;
+    std::optional<FrameResult> klt = can_follow && !detection_due ? track_klt(grey) : std::nullopt;
+    if (klt) {
+      result = *klt;
+    } else {
+      result = track_detection(grey);
+      // A scheduled detection that fails does not end a KLT track that still holds: on the
+      // push-pull's far side, where the map covers a small part of the view, such detections
+      // failed and the tracker stayed LOST for up to 18 frames. KLT carries on (with all its
+      // checks) up to max_frames_without_detection frames after the last detection.
+      if (!result.has_pose() && can_follow && detection_due &&
+          frames_since_detection_ + 1 < options_.klt.max_frames_without_detection) {
+        if (std::optional<FrameResult> carried = track_klt(grey)) {
+          for (const auto& stage : result.timings.stages) carried->timings.add(stage.stage, stage.milliseconds);
+          carried->keypoints = result.keypoints;
+          result = std::move(*carried);
+        }
+      }
+    }
     result.timings.stages.insert(result.timings.stages.begin(), {"check", check_ms});
   }
   result.frame_index = frame_index_++;

@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <filesystem>
 
 #include <opencv2/imgcodecs.hpp>
@@ -288,6 +289,9 @@ TEST(Session, OptionsAreChecked) {
   o.tracker.klt.max_position_sigma_percent = 0;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
   o = {};
+  o.tracker.klt.max_frames_without_detection = o.tracker.klt.detection_interval - 1;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
   o.frame_features.extended = true;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
   o = {};
@@ -367,6 +371,63 @@ TEST(Session, KltPosesThroughTheShakesJerksStayRight) {
     }
   }
   EXPECT_GE(klt, 8);
+}
+
+// A detector that finds nothing after its first `working_calls` calls: the scheduled detections
+// then fail while the frames themselves stay easy to follow.
+class DetectorThatGoesBlind : public cv::Feature2D {
+ public:
+  DetectorThatGoesBlind(cv::Ptr<cv::Feature2D> inner, int working_calls)
+      : inner_(std::move(inner)), working_calls_(working_calls) {}
+  void detectAndCompute(cv::InputArray image, cv::InputArray mask, std::vector<cv::KeyPoint>& keypoints,
+                        cv::OutputArray descriptors, bool use_provided) override {
+    if (calls_++ < working_calls_) {
+      inner_->detectAndCompute(image, mask, keypoints, descriptors, use_provided);
+    } else {
+      keypoints.clear();
+      descriptors.release();
+    }
+  }
+  cv::String getDefaultName() const override { return inner_->getDefaultName(); }
+  int descriptorSize() const override { return inner_->descriptorSize(); }
+  int descriptorType() const override { return inner_->descriptorType(); }
+  int defaultNorm() const override { return inner_->defaultNorm(); }
+
+ private:
+  cv::Ptr<cv::Feature2D> inner_;
+  int working_calls_;
+  int calls_ = 0;
+};
+
+TEST(Tracker, KltCarriesAFailedScheduledDetectionForABoundedRun) {
+  const cv::Ptr<cv::Feature2D> surf = Surf::create();
+  const SurfaceMap map = build_surface_map(reference().image, world().ground_truth_scan(), world().rig().camera, *surf);
+  TrackerOptions o;
+  o.klt.enabled = true;
+  o.klt.detection_interval = 4;
+  o.klt.max_frames_without_detection = 8;
+  Tracker t(map, cv::makePtr<DetectorThatGoesBlind>(surf, 1), o);
+  const auto plan = world().plan(SequenceKind::kOrbit, 300);
+  for (int i = 0; i < 10; ++i) {
+    const auto frame = world().render(plan, SequenceKind::kOrbit, i);
+    const FrameResult r = t.track(frame.image);
+    if (i == 0) {
+      ASSERT_TRUE(r.has_pose());
+      EXPECT_EQ(r.source, PoseSource::kDetection);
+    } else if (i < 8) {
+      // Frames 4-7: the detection was due, found nothing, and KLT posed the frame all the same.
+      ASSERT_TRUE(r.has_pose()) << i << ": " << to_string(r.reason);
+      EXPECT_EQ(r.source, PoseSource::kKlt) << i;
+      EXPECT_LT(rotation_error_deg(*r.cam_from_world, *frame.truth), 0.3) << i;
+      const bool detection_tried = std::any_of(r.timings.stages.begin(), r.timings.stages.end(),
+                                               [](const StageTiming& s) { return s.stage == "detect"; });
+      EXPECT_EQ(detection_tried, i >= 4) << i;
+    } else {
+      // 8 frames after the last detection the track is given up, with the detection's reason.
+      EXPECT_FALSE(r.has_pose()) << i;
+      EXPECT_EQ(r.reason, TrackingReason::kTooFewFeatures) << i;
+    }
+  }
 }
 
 TEST(Tracker, WorksWithAnyFeature2D) {

@@ -36,6 +36,9 @@ namespace gridlight {
 struct KltOptions {
   bool enabled = false;
   int detection_interval = 8;     // a full detection at least every this many frames
+  // When that detection fails, KLT may still pose the frame, up to this many frames after the
+  // last successful detection (then the track is given up).
+  int max_frames_without_detection = 24;
   double min_inlier_fraction = 0.6;  // of the last detection's inliers, else detect again
   int window_px = 15;
   int pyramid_levels = 2;
