@@ -10,7 +10,9 @@
 //    those within `threshold_px`. The result is kept when it passes the same checks as a
 //    detection, keeps at least `min_inlier_fraction` of the inliers of the last detection and is
 //    predicted within `max_position_sigma_percent`; otherwise, and at least every
-//    `detection_interval` frames, a full detection runs;
+//    `detection_interval` frames, a full detection runs. When that scheduled detection fails,
+//    KLT may still pose the frame, up to `max_frames_without_detection` frames after the last
+//    successful detection;
 //  - full detection: detector + PoseEstimator (match, RANSAC, LM, checks). From LOST or
 //    INITIALIZING this runs on every frame (relocalisation).
 // A frame never inherits a pose it did not earn: when the checks fail the result has no pose.
@@ -52,7 +54,7 @@ struct KltOptions {
   double max_forward_backward_px = 0.7;
   // Predicted position uncertainty (PoseSigma, % of the distance) a KLT pose may have; above it the
   // frame is detected. Tighter than a detection's PoseEstimatorOptions::max_position_sigma_percent
-  // (2 %): the errors of a run of up to detection_interval KLT frames add up, each refined from the
+  // (2 %): the errors of a run of KLT frames add up, each refined from the
   // last (shake frames 209-214: 1.0-1.4 % sigma, drifting to 4.7 % off in six frames; orbit frames
   // 174-180, 27-30 points, to 5.5 %; right KLT poses have ~0.1 %).
   double max_position_sigma_percent = 0.75;
