@@ -96,6 +96,13 @@ std::vector<double> residuals(const std::vector<cv::Point3f>& points, const std:
 
 }  // namespace
 
+RigidTransform fit_pose_lm(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                           const CameraIntrinsics& camera, const RigidTransform& cam_from_world, int lm_iterations) {
+  cv::Mat rvec(cam_from_world.rodrigues()), tvec(cam_from_world.t);
+  cv::solvePnPRefineLM(points, pixels, K_of(camera), camera.distortion_mat(), rvec, tvec, lm_criteria(lm_iterations));
+  return RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
+}
+
 RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                         const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px,
                         int lm_iterations) {
@@ -113,9 +120,7 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
       }
     }
     if (in_points.size() < 4) break;
-    cv::Mat rvec(out.cam_from_world.rodrigues()), tvec(out.cam_from_world.t);
-    cv::solvePnPRefineLM(in_points, in_pixels, K_of(camera), camera.distortion_mat(), rvec, tvec, lm_criteria(lm_iterations));
-    out.cam_from_world = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
+    out.cam_from_world = fit_pose_lm(in_points, in_pixels, camera, out.cam_from_world, lm_iterations);
   }
   const std::vector<double> r = residuals(points, pixels, camera, out.cam_from_world);
   double sum = 0;

@@ -4,7 +4,6 @@
 #include <opencv2/video/tracking.hpp>
 
 #include <cmath>
-#include <limits>
 
 #include "gridlight/core/error.hpp"
 
@@ -214,9 +213,8 @@ std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {
   // 40 and 164: 9-11 of ~100 points near the last pose, 1.6-3.0 deg off). The points have passed
   // the forward-backward check, so the few wrong ones only pull this start a little; the
   // thresholded rounds below drop them.
-  const RefinedPose start = refine_pose(points, pixels, map_.camera, *previous_pose_,
-                                        std::numeric_limits<double>::infinity(), limits.lm_iterations);
-  const RefinedPose refined = refine_pose(points, pixels, map_.camera, start.cam_from_world, limits.ransac_threshold_px,
+  const RigidTransform start = fit_pose_lm(points, pixels, map_.camera, *previous_pose_, limits.lm_iterations);
+  const RefinedPose refined = refine_pose(points, pixels, map_.camera, start, limits.ransac_threshold_px,
                                           limits.lm_iterations);
   timer.lap(r.timings, "pnp");
   if (verdict(refined, points, pixels, r.matches, map_.camera, limits) != TrackingReason::kNone ||

@@ -61,10 +61,11 @@ const char* to_string(SequenceKind kind) {
   return "?";
 }
 
-SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling, const std::string& scene_text) {
+SyntheticWorld::SyntheticWorld(const std::string& data_dir, int supersampling, const std::string& scene_path) {
   rig_ = sim::default_rig().rig;
-  const sim::LoadedScene scene = sim::parse_scene(scene_text.empty() ? sim::textured_head_scene_text() : scene_text,
-                                                  "tracking head scene", data_dir);
+  const sim::LoadedScene scene =
+      scene_path.empty() ? sim::parse_scene(sim::textured_head_scene_text(), "tracking head scene", data_dir)
+                         : sim::load_scene(scene_path, data_dir);
   // The sequences orbit the head wherever the preset places it.
   const auto head = std::find_if(scene.scene.objects.begin(), scene.scene.objects.end(),
                                  [](const sim::SceneObject& o) { return o.name == "head"; });

@@ -46,9 +46,9 @@ struct SyntheticFrame {
 class SyntheticWorld {
  public:
   // supersampling: samples per pixel along each axis (2 for the evaluation, 1 for quick tests).
-  // scene_text: a scene file's text with an object named "head" (the orbit target); empty for the
-  // preset (sim::textured_head_scene_text()).
-  explicit SyntheticWorld(const std::string& data_dir, int supersampling = 2, const std::string& scene_text = {});
+  // scene_path: a scene file (sim::load_scene) with an object named "head" (the orbit target);
+  // empty for the preset (sim::textured_head_scene_text()).
+  explicit SyntheticWorld(const std::string& data_dir, int supersampling = 2, const std::string& scene_path = {});
 
   const RigCalibration& rig() const { return rig_; }
   const cv::Vec3d& target() const { return target_; }

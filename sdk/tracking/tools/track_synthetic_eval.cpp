@@ -19,8 +19,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
-#include <iterator>
 #include <memory>
 #include <vector>
 #include <set>
@@ -68,16 +68,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   const MapSource source = map == "scanner" ? MapSource::kScanner : MapSource::kGroundTruthDepth;
-  std::string scene_text;
-  if (!scene_file.empty()) {
-    std::ifstream in(scene_file);
-    if (!in) {
-      std::fprintf(stderr, "--scene: cannot read %s\n", scene_file.c_str());
-      return 2;
-    }
-    scene_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::unique_ptr<SyntheticWorld> made;
+  try {
+    made = std::make_unique<SyntheticWorld>(GRIDLIGHT_DATA_DIR, supersampling, scene_file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cannot make the synthetic world: %s\n", e.what());
+    return 2;
   }
-  const SyntheticWorld world(GRIDLIGHT_DATA_DIR, supersampling, scene_text);
+  const SyntheticWorld& world = *made;
   const sim::RenderedFrame ref = world.reference();
   if (!dump.empty()) cv::imwrite(dump + "/reference.png", ref.image);
   std::ofstream out;

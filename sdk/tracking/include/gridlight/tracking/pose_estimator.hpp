@@ -328,6 +328,11 @@ class PoseEstimator {
   std::vector<Partition> partitions_;
 };
 
+// One Levenberg-Marquardt refinement of `cam_from_world` on all the pairs (no selection).
+RigidTransform fit_pose_lm(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                           const CameraIntrinsics& camera, const RigidTransform& cam_from_world,
+                           int lm_iterations = kDefaultLmIterations);
+
 // Pose refinement and the checks above, shared with the frame-to-frame tracker: refines
 // `cam_from_world` on the pairs, keeps those within `threshold_px`, refines again. Returns the
 // final inlier indices into the inputs and their RMS (RefinedPose, above PoseEstimator).
