@@ -118,6 +118,17 @@ for line in lines[1:]:
         check(rot_err < 0.05 and pos_err < 0.05, "the reference view must track to itself: %s" % line)
 check(posed >= 2, "expected views 08 and 02 posed, got %d" % posed)
 
+# Video options: KLT and map growth are accepted, and the reference view still poses at identity.
+video = os.path.join(WORK, "video.csv")
+p = run(rig + scan + ["--klt", "--grow-map", "--poses", video, frames[0], frames[0]])
+check(p.returncode == 0, "track --klt --grow-map: exit %d\n%s%s" % (p.returncode, p.stdout, p.stderr))
+rows = open(video).read().splitlines()[1:] if os.path.exists(video) else []
+check(len(rows) == 2, "video CSV: expected 2 rows, got %d" % len(rows))
+for line in rows:
+    f = line.split(",")
+    check(len(f) == 10 and f[4] != "" and all(abs(float(x)) < 0.05 for x in f[4:10]),
+          "the reference view must track to itself with --klt --grow-map: " + line)
+
 # Bad input: a missing frame -> exit 1 naming it, and no CSV left behind.
 if os.path.exists(poses):
     os.remove(poses)

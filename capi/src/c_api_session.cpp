@@ -19,8 +19,9 @@ struct gridlight_session {
 };
 
 
-static_assert(offsetof(gridlight_session_options, smooth_pose) == 24 && sizeof(gridlight_session_options) == 28,
-              "version 1 (0.1.0) of gridlight_session_options is 24 bytes; 0.2.0 added smooth_pose");
+static_assert(offsetof(gridlight_session_options, smooth_pose) == 24 &&
+                  offsetof(gridlight_session_options, grow_map) == 28 && sizeof(gridlight_session_options) == 32,
+              "version 1 (0.1.0) of gridlight_session_options is 24 bytes; 0.2.0 added smooth_pose, 0.3.0 grow_map");
 static_assert(sizeof(gridlight_scan_options) == 24, "version 1 of gridlight_scan_options is 24 bytes");
 static_assert(sizeof(gridlight_scan_info) == 40, "version 1 of gridlight_scan_info is 40 bytes");
 static_assert(sizeof(gridlight_frame_result) == 152 && offsetof(gridlight_frame_result, cam_from_world) == 40,
@@ -76,7 +77,7 @@ GRIDLIGHT_API int32_t gridlight_session_create(const gridlight_rig* rig, const g
     *out_session = nullptr;
     if (rig == nullptr) throw InvalidArgument("rig is NULL");
     gridlight_session_options o = GRIDLIGHT_SESSION_OPTIONS_INIT;
-    // 0.1.0 released the struct without smooth_pose (24 bytes, asserted above).
+    // 0.1.0 released the struct without smooth_pose (24 bytes, asserted above), 0.2.0 without grow_map.
     if (const int32_t s = capi::read_options("gridlight_session_create", options, 24, o)) return s;
     if (o.canvas_width < 0 || o.canvas_height < 0 || (o.canvas_width == 0) != (o.canvas_height == 0)) {
       throw InvalidArgument("options.canvas_width/height must be both 0 (dense) or both positive (cropped)");
@@ -87,11 +88,13 @@ GRIDLIGHT_API int32_t gridlight_session_create(const gridlight_rig* rig, const g
     }
     if (o.use_klt < -1 || o.use_klt > 1) throw InvalidArgument("options.use_klt must be -1, 0 or 1");
     if (o.smooth_pose < -1 || o.smooth_pose > 1) throw InvalidArgument("options.smooth_pose must be -1, 0 or 1");
+    if (o.grow_map < -1 || o.grow_map > 1) throw InvalidArgument("options.grow_map must be -1, 0 or 1");
     SessionOptions so;
     if (o.max_keypoints > 0) so.frame_features.max_keypoints = o.max_keypoints;
     if (o.ratio_test > 0) so.tracker.pose.ratio = o.ratio_test;
     if (o.use_klt >= 0) so.tracker.klt.enabled = o.use_klt == 1;
     if (o.smooth_pose >= 0) so.smoothing.enabled = o.smooth_pose == 1;
+    if (o.grow_map >= 0) so.tracker.growth.enabled = o.grow_map == 1;
     auto handle = std::make_unique<gridlight_session>();
     handle->scan = capi::make_scan_function(rig->rig, {o.canvas_width, o.canvas_height});
     handle->session = std::make_unique<Session>(rig->rig, so, handle->scan);

@@ -352,6 +352,22 @@ TEST(CApiSessionCreate, OptionsAreValidated) {
   o.smooth_pose = 2;
   EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
   EXPECT_NE(last_error().find("smooth_pose"), std::string::npos) << last_error();
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.grow_map = -2;
+  EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(last_error().find("grow_map"), std::string::npos) << last_error();
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.grow_map = 1;
+  ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << last_error();
+  gridlight_session_destroy(s);
+  s = nullptr;
+  // A 0.2.0 struct ends before grow_map: accepted, with the default.
+  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.struct_size = offsetof(gridlight_session_options, grow_map);
+  o.grow_map = 7;  // beyond the old struct: never read
+  ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << last_error();
+  gridlight_session_destroy(s);
+  s = nullptr;
   // A 0.1.0 struct ends before smooth_pose; it is accepted and gets the default.
   o = GRIDLIGHT_SESSION_OPTIONS_INIT;
   o.struct_size = offsetof(gridlight_session_options, smooth_pose);

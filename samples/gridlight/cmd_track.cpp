@@ -22,6 +22,7 @@ struct TrackArgs {
   bool independent = false;
   bool klt = false;
   bool smooth = false;
+  bool grow_map = false;
   std::vector<std::string> frames;
 };
 
@@ -36,6 +37,7 @@ int run_track(const TrackArgs& a) {
   options.tracker.independent = a.independent;
   options.tracker.klt.enabled = a.klt && !a.independent;
   options.smoothing.enabled = a.smooth && !a.independent;
+  options.tracker.growth.enabled = a.grow_map && !a.independent;
   Session session(rig, make_pattern(projector, canvas), options);
   if (!a.load_map.empty()) {
     session.set_map(load_surface_map(a.load_map));
@@ -86,6 +88,9 @@ const Registration registration("track", [](CLI::App& app) -> std::function<int(
   sub->add_option("--save-map", args->save_map, "write the map (YAML/XML/JSON by extension, .gz allowed)");
   sub->add_flag("--independent", args->independent, "treat every frame on its own (still images, no temporal prior)");
   sub->add_flag("--klt", args->klt, "follow the inliers by KLT between detections (video; ignored with --independent)");
+  sub->add_flag("--grow-map", args->grow_map,
+                "add points triangulated from well-posed keyframes to the map, to track beyond the scanned part "
+                "(video; ignored with --independent; not saved with --save-map)");
   sub->add_flag("--smooth", args->smooth,
                 "smooth detection poses, at most one frame of lag (video; ignored with --independent)");
   sub->add_option("--poses", args->poses, "output CSV: frame,state,inliers,rms_px,rx,ry,rz,tx,ty,tz")->required();

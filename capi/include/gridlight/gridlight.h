@@ -41,7 +41,7 @@ extern "C" {
 /* ---- Versions --------------------------------------------------------------------------- */
 
 #define GRIDLIGHT_VERSION_MAJOR 0
-#define GRIDLIGHT_VERSION_MINOR 2
+#define GRIDLIGHT_VERSION_MINOR 3
 #define GRIDLIGHT_VERSION_PATCH 0
 /* major * 10000 + minor * 100 + patch, of the header the app was compiled with. */
 #define GRIDLIGHT_HEADER_VERSION \
@@ -176,8 +176,12 @@ typedef struct gridlight_session_options {
   /* Added in 0.2 (older structs stop before it and get the default): smoothing of detection poses
    * with at most one frame of lag (less jitter, see docs/tracking.md): -1 default (off), 0 off, 1 on. */
   int32_t smooth_pose;
+  /* Added in 0.3: map growth, points triangulated from well-posed keyframes added to the working
+   * map so tracking goes on where the scan did not reach (see docs/tracking.md; not saved with
+   * the map): -1 default (off), 0 off, 1 on. */
+  int32_t grow_map;
 } gridlight_session_options;
-#define GRIDLIGHT_SESSION_OPTIONS_INIT {sizeof(gridlight_session_options), 0, 0, 0, 0.0f, -1, -1}
+#define GRIDLIGHT_SESSION_OPTIONS_INIT {sizeof(gridlight_session_options), 0, 0, 0, 0.0f, -1, -1, -1}
 
 GRIDLIGHT_API int32_t gridlight_session_create(const gridlight_rig* rig, const gridlight_session_options* options,
                                                gridlight_session** out_session);

@@ -2,6 +2,7 @@
 //  - FullTrack: every frame detected, matched and posed (SURF + 2-NN ratio + P3P RANSAC + LM).
 //  - KltTrack:  the same sequence in order with KLT between detections (a detection at least every
 //               8 frames and whenever the inliers drop).
+//  - KltGrowthTrack: KltTrack with map growth (keyframes triangulated into the map).
 //  - OrbBaseline: the OpenCV peer, cv::ORB(1000) + BFMatcher Hamming 2-NN ratio + solvePnPRansac,
 //               against an ORB map anchored on the same depth.
 // Frames are rendered before timing. Each benchmark reports the median per-frame time
@@ -75,10 +76,12 @@ void report(benchmark::State& state, const std::string& name, const std::vector<
   state.counters["posed_fraction"] = static_cast<double>(posed) / ms.size();
 }
 
-void track_sequence(benchmark::State& state, bool klt, const std::string& name, bool previous = false) {
+void track_sequence(benchmark::State& state, bool klt, const std::string& name, bool previous = false,
+                    bool growth = false) {
   const Fixture& f = fixture();
   SessionOptions o;
   o.tracker.klt.enabled = klt;
+  o.tracker.growth.enabled = growth;
   o.tracker.independent = !klt;
   if (previous) {
     // The pipeline before guided matching from a weak seed: one guided round, OpenCV's 20 LM
@@ -108,6 +111,7 @@ void track_sequence(benchmark::State& state, bool klt, const std::string& name, 
 
 void BM_FullTrack(benchmark::State& state) { track_sequence(state, false, "full"); }
 void BM_KltTrack(benchmark::State& state) { track_sequence(state, true, "klt"); }
+void BM_KltGrowthTrack(benchmark::State& state) { track_sequence(state, true, "klt_growth", false, true); }
 void BM_FullTrackPrevious(benchmark::State& state) { track_sequence(state, false, "full_previous", true); }
 
 void BM_OrbBaseline(benchmark::State& state) {
@@ -150,6 +154,7 @@ void BM_OrbBaseline(benchmark::State& state) {
 
 BENCHMARK(BM_FullTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_KltGrowthTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OrbBaseline)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_FullTrackPrevious)->Unit(benchmark::kMillisecond)->Iterations(3);
 
@@ -166,6 +171,10 @@ int main(int argc, char** argv) {
     std::printf("median CPU time per frame: full %.2f ms (bar 12), KLT %.2f ms (bar 3), ORB baseline %.2f ms\n", m.at("full"),
                 m.at("klt"), m.at("orb"));
     std::printf("ratio to the ORB baseline: full %.2fx, KLT %.2fx\n", m.at("full") / m.at("orb"), m.at("klt") / m.at("orb"));
+  }
+  if (m.count("klt_growth") && m.count("klt") && m.count("orb")) {
+    std::printf("KLT with map growth: %.2f ms, %.2fx the ORB baseline (%.2fx KLT without growth)\n", m.at("klt_growth"),
+                m.at("klt_growth") / m.at("orb"), m.at("klt_growth") / m.at("klt"));
   }
   if (m.count("full") && m.count("full_previous") && m.count("orb")) {
     std::printf("without the weak-seed stage, one guided round and 20 LM iterations: full %.2f ms, %.2fx the ORB "

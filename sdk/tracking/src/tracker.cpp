@@ -3,9 +3,13 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "gridlight/core/error.hpp"
+#include "gridlight/geometry/camera_model.hpp"
 
 namespace gridlight {
 
@@ -26,10 +30,25 @@ void KltOptions::check() const {
   if (!(max_position_sigma_percent > 0)) throw InvalidArgument("klt: max_position_sigma_percent must be > 0");
 }
 
+void MapGrowthOptions::check() const {
+  if (min_inliers < 8) throw InvalidArgument("growth: min_inliers must be >= 8");
+  if (!(max_position_sigma_percent > 0)) throw InvalidArgument("growth: max_position_sigma_percent must be > 0");
+  if (!(min_baseline_percent > 0)) throw InvalidArgument("growth: min_baseline_percent must be > 0");
+  if (!(ratio > 0 && ratio <= 1)) throw InvalidArgument("growth: ratio must be in (0, 1]");
+  if (!(max_reprojection_px > 0)) throw InvalidArgument("growth: max_reprojection_px must be > 0");
+  if (!(min_parallax_deg > 0 && min_parallax_deg < 90)) throw InvalidArgument("growth: min_parallax_deg must be in (0, 90)");
+  if (max_points < 0) throw InvalidArgument("growth: max_points must be >= 0");
+  if (!(max_grown_position_sigma_percent > 0)) {
+    throw InvalidArgument("growth: max_grown_position_sigma_percent must be > 0");
+  }
+  if (keyframes < 1) throw InvalidArgument("growth: keyframes must be >= 1");
+}
+
 void TrackerOptions::check() const {
   frame_check.check();
   pose.check();
   klt.check();
+  growth.check();
 }
 
 const char* to_string(PoseSource source) {
@@ -67,7 +86,8 @@ int detector_norm(const cv::Ptr<cv::Feature2D>& detector) {
 }  // namespace
 
 Tracker::Tracker(SurfaceMap map, cv::Ptr<cv::Feature2D> detector, TrackerOptions options)
-    : map_(std::move(map)),
+    : scan_map_(std::move(map)),
+      map_(scan_map_),
       detector_(std::move(detector)),
       options_(options),
       estimator_(map_, detector_norm(detector_), options.pose) {
@@ -87,6 +107,11 @@ void Tracker::reset() {
   previous_pose_.reset();
   detection_inliers_ = 0;
   frames_since_detection_ = 0;
+  keyframes_.clear();
+  if (map_.size() != scan_map_.size()) {
+    map_ = scan_map_;
+    estimator_ = PoseEstimator(map_, detector_norm(detector_), options_.pose);
+  }
 }
 
 FrameResult Tracker::track(const cv::Mat& frame) {
@@ -164,14 +189,163 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.weak_seed_kept = est.weak_seed_kept;
   r.weak_seed_inliers = est.weak_seed_inliers;
   r.weak_guided_matches = est.weak_guided_matches;
+  if (est.cam_from_world && 2 * scan_inliers(est) < est.inliers &&
+      est.sigma.position_percent > options_.growth.max_grown_position_sigma_percent) {
+    // Grown points carry their triangulation errors, which the sigma (pixel noise only) does not
+    // see: a pose that stands mostly on them needs the tighter limit. A camera sliding off the
+    // scan onto a far, flat backdrop got 100 grown inliers at 0.5 px RMS, a 1.6 % sigma and was
+    // 5-10 % off.
+    r.reason = TrackingReason::kAmbiguousPose;
+    return r;
+  }
   if (est.cam_from_world) {
     r.cam_from_world = est.cam_from_world;
     r.source = PoseSource::kDetection;
     detection_inliers_ = est.inliers;  // compared with the followed share of them (max_points)
     frames_since_detection_ = 0;
     if (options_.klt.enabled && !options_.independent) finish(r, grey, est.inlier_pixels, est.inlier_points);
+    if (options_.growth.enabled && !options_.independent) {
+      timer.lap();  // the estimate and KLT's pyramid have their own timings
+      r.grown_points = grow_map(keypoints, descriptors, est);
+      timer.lap(r.timings, "grow");
+    }
   }
   return r;
+}
+
+int Tracker::scan_inliers(const PoseEstimate& est) const {
+  const int scan_points = static_cast<int>(scan_map_.size());
+  return static_cast<int>(std::count_if(est.inlier_map_indices.begin(), est.inlier_map_indices.end(),
+                                        [&](int i) { return i < scan_points; }));
+}
+
+int Tracker::grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                      const PoseEstimate& est) {
+  const MapGrowthOptions& g = options_.growth;
+  // The pose must stand on the scan's own points: poses from grown points would let errors
+  // compound (with any pose allowed, the push-pull's detections drifted to 1.5 deg / 3 % off on
+  // 115-150 inliers, its KLT frames to 2.3 deg / 4.6 %).
+  if (scan_inliers(est) < g.min_inliers || est.sigma.position_percent > g.max_position_sigma_percent) return 0;
+  const RigidTransform& pose = *est.cam_from_world;
+  std::vector<double> depths;
+  for (const cv::Point3f& p : est.inlier_points) depths.push_back(pose.apply(cv::Point3d(p)).z);
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double depth = depths[depths.size() / 2];
+  const cv::Vec3d centre = pose.target_origin_in_source();
+  if (!keyframes_.empty()) {
+    const Keyframe& last = keyframes_.back();
+    const double moved = cv::norm(centre - last.cam_from_world.target_origin_in_source());
+    if (moved < 0.01 * g.min_baseline_percent * std::min(depth, last.depth)) return 0;
+  }
+  // The keypoints the map already explains are not new points.
+  std::set<std::pair<float, float>> used;
+  for (const cv::Point2f& p : est.inlier_pixels) used.insert({p.x, p.y});
+  Keyframe next{pose, depth, {}, cv::Mat()};
+  std::vector<int> rows;
+  for (std::size_t i = 0; i < keypoints.size(); ++i) {
+    if (used.count({keypoints[i].pt.x, keypoints[i].pt.y})) continue;
+    next.keypoints.push_back(keypoints[i]);
+    rows.push_back(static_cast<int>(i));
+  }
+  next.descriptors.create(static_cast<int>(rows.size()), descriptors.cols, descriptors.type());
+  for (std::size_t k = 0; k < rows.size(); ++k) descriptors.row(rows[k]).copyTo(next.descriptors.row(static_cast<int>(k)));
+
+  // Each new keypoint is tried against the keyframes oldest first (the widest baseline); one it
+  // was triangulated with is taken out of both lists.
+  std::vector<cv::KeyPoint> new_keypoints;
+  std::vector<int> new_rows;  // into next.descriptors
+  std::vector<cv::Point3f> new_points;
+  std::vector<char> taken(next.keypoints.size(), 0);
+  const int room = g.max_points - grown_points();
+  const double min_cos_parallax = std::cos(g.min_parallax_deg * CV_PI / 180.0);
+  cv::BFMatcher matcher(detector_norm(detector_));
+  for (Keyframe& kf : keyframes_) {
+    if (static_cast<int>(new_points.size()) >= room || kf.keypoints.empty()) break;
+    std::vector<int> query;
+    for (std::size_t i = 0; i < taken.size(); ++i)
+      if (!taken[i]) query.push_back(static_cast<int>(i));
+    if (query.empty()) break;
+    cv::Mat q(static_cast<int>(query.size()), next.descriptors.cols, next.descriptors.type());
+    for (std::size_t k = 0; k < query.size(); ++k) next.descriptors.row(query[k]).copyTo(q.row(static_cast<int>(k)));
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher.knnMatch(q, kf.descriptors, knn, 2);
+    // One new keypoint per keyframe keypoint: the closest claim wins.
+    std::map<int, cv::DMatch> best_for;
+    for (const auto& m : knn) {
+      if (m.size() < 2 || m[0].distance >= g.ratio * m[1].distance) continue;
+      auto it = best_for.find(m[0].trainIdx);
+      if (it == best_for.end() || m[0].distance < it->second.distance) best_for[m[0].trainIdx] = m[0];
+    }
+    const RigidTransform& kf_pose = kf.cam_from_world;
+    const cv::Vec3d kf_centre = kf_pose.target_origin_in_source();
+    std::vector<char> kf_taken(kf.keypoints.size(), 0);
+    for (const auto& [kf_index, m] : best_for) {
+      if (static_cast<int>(new_points.size()) >= room) break;
+      const int mine = query[m.queryIdx];
+      const cv::KeyPoint& a = kf.keypoints[kf_index];
+      const cv::KeyPoint& b = next.keypoints[mine];
+      if (options_.pose.laplacian_sign_culling && (a.class_id > 0) != (b.class_id > 0)) continue;
+      // World rays of the two keypoints; the point is the middle of their closest approach.
+      const cv::Vec3d da = kf_pose.R.t() * unproject(map_.camera, a.pt), db = pose.R.t() * unproject(map_.camera, b.pt);
+      if (da.dot(db) > min_cos_parallax) continue;
+      const cv::Vec3d w = kf_centre - centre;
+      const double aa = da.dot(da), ab = da.dot(db), bb = db.dot(db), aw = da.dot(w), bw = db.dot(w);
+      const double det = aa * bb - ab * ab;
+      if (!(det > 1e-12)) continue;
+      const double sa = (ab * bw - bb * aw) / det, sb = (aa * bw - ab * aw) / det;
+      if (!(sa > 0 && sb > 0)) continue;
+      const cv::Vec3d x = 0.5 * ((kf_centre + sa * da) + (centre + sb * db));
+      const cv::Point3d world(x[0], x[1], x[2]);
+      const cv::Point3d in_kf = kf_pose.apply(world), in_cur = pose.apply(world);
+      if (!(in_kf.z > 0 && in_cur.z > 0)) continue;
+      if (cv::norm(project(map_.camera, in_kf) - cv::Point2d(a.pt)) > g.max_reprojection_px ||
+          cv::norm(project(map_.camera, in_cur) - cv::Point2d(b.pt)) > g.max_reprojection_px)
+        continue;
+      // Map keypoints are positions in the reference view (the estimator's co-located test
+      // compares them): a point grown twice then counts as one.
+      cv::KeyPoint kp = b;
+      if (world.z > 0) kp.pt = project(map_.camera, world);
+      new_keypoints.push_back(kp);
+      new_rows.push_back(mine);
+      new_points.emplace_back(static_cast<float>(world.x), static_cast<float>(world.y), static_cast<float>(world.z));
+      taken[mine] = 1;
+      kf_taken[kf_index] = 1;
+    }
+    // What this keyframe gave is in the map now: not offered again.
+    std::vector<cv::KeyPoint> kept;
+    std::vector<int> kept_rows;
+    for (std::size_t i = 0; i < kf.keypoints.size(); ++i)
+      if (!kf_taken[i]) kept.push_back(kf.keypoints[i]), kept_rows.push_back(static_cast<int>(i));
+    if (kept.size() != kf.keypoints.size()) {
+      cv::Mat d(static_cast<int>(kept_rows.size()), kf.descriptors.cols, kf.descriptors.type());
+      for (std::size_t k = 0; k < kept_rows.size(); ++k) kf.descriptors.row(kept_rows[k]).copyTo(d.row(static_cast<int>(k)));
+      kf.keypoints = std::move(kept);
+      kf.descriptors = d;
+    }
+  }
+  if (!new_points.empty()) {
+    // A new descriptor matrix: the scan's map shares the old one's data.
+    cv::Mat grown(map_.descriptors.rows + static_cast<int>(new_rows.size()), map_.descriptors.cols, map_.descriptors.type());
+    map_.descriptors.copyTo(grown.rowRange(0, map_.descriptors.rows));
+    for (std::size_t k = 0; k < new_rows.size(); ++k)
+      next.descriptors.row(new_rows[k]).copyTo(grown.row(map_.descriptors.rows + static_cast<int>(k)));
+    map_.descriptors = grown;
+    map_.keypoints.insert(map_.keypoints.end(), new_keypoints.begin(), new_keypoints.end());
+    map_.points.insert(map_.points.end(), new_points.begin(), new_points.end());
+    estimator_ = PoseEstimator(map_, detector_norm(detector_), options_.pose);
+  }
+  // The new keyframe keeps only what it did not triangulate.
+  std::vector<cv::KeyPoint> rest;
+  std::vector<int> rest_rows;
+  for (std::size_t i = 0; i < next.keypoints.size(); ++i)
+    if (!taken[i]) rest.push_back(next.keypoints[i]), rest_rows.push_back(static_cast<int>(i));
+  cv::Mat rest_desc(static_cast<int>(rest_rows.size()), next.descriptors.cols, next.descriptors.type());
+  for (std::size_t k = 0; k < rest_rows.size(); ++k) next.descriptors.row(rest_rows[k]).copyTo(rest_desc.row(static_cast<int>(k)));
+  next.keypoints = std::move(rest);
+  next.descriptors = rest_desc;
+  keyframes_.push_back(std::move(next));
+  if (static_cast<int>(keyframes_.size()) > g.keyframes) keyframes_.erase(keyframes_.begin());
+  return static_cast<int>(new_points.size());
 }
 
 std::optional<FrameResult> Tracker::track_klt(const cv::Mat& grey) {

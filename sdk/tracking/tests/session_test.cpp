@@ -318,6 +318,12 @@ TEST(Session, OptionsAreChecked) {
   o = {};
   o.tracker.pose.evidence_radius_px = 0;
   EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.growth.min_parallax_deg = 0;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
+  o = {};
+  o.tracker.growth.ratio = 1.5;
+  EXPECT_THROW(Session(world().rig(), o), InvalidArgument);
 }
 
 // The conditioning check: the same pixel noise pins a pose from a wide spread of points much
@@ -428,6 +434,70 @@ TEST(Tracker, KltCarriesAFailedScheduledDetectionForABoundedRun) {
       EXPECT_EQ(r.reason, TrackingReason::kTooFewFeatures) << i;
     }
   }
+}
+
+// A camera sliding sideways off the scanned part of the view: the map covers the left half of the
+// reference only, and 300 mm later (~350 px at the backdrop) none of it is in view.
+TEST(Tracker, GrownPointsCarryTheTrackPastTheScannedArea) {
+  ScanResult half = world().ground_truth_scan();
+  half.depth.colRange(half.depth.cols / 2, half.depth.cols).setTo(0.0f);
+  const cv::Ptr<cv::Feature2D> surf = Surf::create(SessionOptions::default_frame_features());
+  const SurfaceMap map = build_surface_map(reference().image, half, world().rig().camera,
+                                           *Surf::create(SessionOptions::default_map_features()));
+  SyntheticWorld::Plan plan;
+  const int frames = 24;
+  for (int i = 0; i < frames; ++i) {
+    plan.poses.push_back(RigidTransform{cv::Matx33d::eye(), {-300.0 * i / (frames - 1), 0, 0}});
+    plan.occluded.push_back(false);
+    plan.blur_px.push_back(0.0);
+    plan.blur_dir.push_back({1, 0});
+  }
+  auto position_percent = [](const RigidTransform& a, const RigidTransform& b, double distance) {
+    return 100.0 * cv::norm(a.inverse().t - b.inverse().t) / distance;
+  };
+  const int probe = 10;  // ~140 mm along: few of the scan's points are left in view
+  Tracker plain(map, surf);
+  const FrameResult without = plain.track(world().render(plan, SequenceKind::kOrbit, probe).image);
+
+  TrackerOptions o;
+  o.growth.enabled = true;
+  Tracker grown(map, surf, o);
+  int grown_total = 0;
+  std::vector<double> depth_error;
+  for (int i = 0; i < frames; ++i) {
+    const auto frame = world().render(plan, SequenceKind::kOrbit, i);
+    const FrameResult r = grown.track(frame.image);
+    if (i <= probe) {
+      ASSERT_TRUE(r.has_pose()) << i << ": " << to_string(r.reason);
+    }
+    if (i == probe) {
+      EXPECT_GE(r.inliers, 3 * without.inliers);
+    }
+    // Further on only grown points on the flat backdrop are left: poorly conditioned poses, which
+    // must be refused rather than reported off.
+    if (r.has_pose()) {
+      EXPECT_LT(rotation_error_deg(*r.cam_from_world, *frame.truth), 0.5) << i;
+      EXPECT_LT(position_percent(*r.cam_from_world, *frame.truth, frame.distance), 1.0) << i;
+    }
+    grown_total += r.grown_points;
+  }
+  EXPECT_GT(grown_total, 50);
+  EXPECT_EQ(grown.grown_points(), grown_total);
+  // The grown points lie where the surface is (depth against the renderer's, in the reference view).
+  const SurfaceMap& working = grown.working_map();
+  for (std::size_t k = map.size(); k < working.size(); ++k) {
+    double z = 0;
+    if (interpolate_depth(reference().truth.depth, working.keypoints[k].pt, &z))
+      depth_error.push_back(std::abs(working.points[k].z - z) / z);
+  }
+  ASSERT_GT(depth_error.size(), 30u);
+  std::nth_element(depth_error.begin(), depth_error.begin() + depth_error.size() / 2, depth_error.end());
+  EXPECT_LT(depth_error[depth_error.size() / 2], 0.01);
+  // The saved map is the scan's; reset() forgets what was grown.
+  EXPECT_EQ(grown.map().size(), map.size());
+  grown.reset();
+  EXPECT_EQ(grown.grown_points(), 0);
+  EXPECT_EQ(grown.working_map().size(), map.size());
 }
 
 TEST(Tracker, WorksWithAnyFeature2D) {

@@ -12,8 +12,15 @@
 // --smooth-velocity-gain B, --smooth-follow S set its options); each line then also gives the
 // jitter, the error of the frame-to-frame motion, to compare with the unsmoothed sessions.
 //                                  [--dump DIR] [--csv FILE] [--scene SCENE.yml]
-//                                  [--max-pos-sigma PERCENT]
+//                                  [--max-pos-sigma PERCENT] [--frame-hessian H] [--map-hessian H]
+//                                  [--frame-cap N] [--coverage STEP] [--growth 0|1]
+// --growth 1 turns on TrackerOptions::growth (map growth from keyframes) in every session.
+// --coverage STEP prints, every STEP frames of each sequence, how many map points the true pose
+// puts inside the frame, how many of those a frame keypoint sits on (within 2 px), and how many of
+// those keypoints have that map point as their nearest descriptor: where a loss comes from (the
+// map out of view, no keypoint detected there, or the descriptor no longer matching).
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +33,8 @@
 #include <set>
 #include <string>
 
+#include "gridlight/features/surf.hpp"
+#include "gridlight/geometry/camera_model.hpp"
 #include "gridlight/tracking/session.hpp"
 #include "sequence_evaluation.hpp"
 #include "synthetic_sequences.hpp"
@@ -40,6 +49,10 @@ int main(int argc, char** argv) {
   PoseSmoothingOptions smooth;
   std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner", scene_file;
   double max_pos_sigma = -1;  // < 0: the default of PoseEstimatorOptions
+  double frame_hessian = -1, map_hessian = -1;  // < 0: SessionOptions' defaults
+  int frame_cap = -1;
+  int coverage_step = 0;
+  int growth = -1;  // < 0: the default of MapGrowthOptions
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--frames") frames = std::atoi(v.c_str());
@@ -58,6 +71,11 @@ int main(int argc, char** argv) {
     else if (a == "--max-pos-sigma") max_pos_sigma = std::atof(v.c_str());
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
+    else if (a == "--frame-hessian") frame_hessian = std::atof(v.c_str());
+    else if (a == "--map-hessian") map_hessian = std::atof(v.c_str());
+    else if (a == "--frame-cap") frame_cap = std::atoi(v.c_str());
+    else if (a == "--coverage") coverage_step = std::atoi(v.c_str());
+    else if (a == "--growth") growth = std::atoi(v.c_str());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -104,6 +122,10 @@ int main(int argc, char** argv) {
     options.map.extension_gap_spacings = ext_gap;
     options.map.extension_radius_spacings = ext_radius;
     if (max_pos_sigma >= 0) options.tracker.pose.max_position_sigma_percent = max_pos_sigma;
+    if (frame_hessian >= 0) options.frame_features.hessian_threshold = frame_hessian;
+    if (map_hessian >= 0) options.map_features.hessian_threshold = map_hessian;
+    if (frame_cap >= 0) options.frame_features.max_keypoints = frame_cap;
+    if (growth >= 0) options.tracker.growth.enabled = growth != 0;
     sessions.push_back(make_scanned_session(world, options, source, &scan));
     raw.push_back(sessions.back().get());
   }
@@ -139,6 +161,52 @@ int main(int argc, char** argv) {
     if (n < 2) continue;
     const std::vector<SequenceReport> reps = run_sequence(world, raw, kind, n);
     const SyntheticWorld::Plan plan = world.plan(kind, n);
+    if (coverage_step > 0 && kind != SequenceKind::kNoise) {
+      cv::Ptr<Surf> detector = Surf::create(raw.front()->options().frame_features);
+      const SurfaceMap& m = first.map();
+      for (int i = 0; i < n; i += coverage_step) {
+        if (!plan.poses[i]) continue;
+        const SyntheticFrame f = world.render(plan, kind, i);
+        std::vector<cv::KeyPoint> kps;
+        cv::Mat desc, grey;
+        cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
+        detector->detectAndCompute(grey, cv::noArray(), kps, desc);
+        int in_view = 0, detected = 0, nearest = 0;
+        for (std::size_t p = 0; p < m.points.size(); ++p) {
+          const cv::Point3d pc = plan.poses[i]->apply(cv::Point3d(m.points[p]));
+          if (pc.z <= 0) continue;
+          const cv::Point2d px = project(world.rig().camera, pc);
+          if (px.x < 0 || px.y < 0 || px.x >= grey.cols || px.y >= grey.rows) continue;
+          ++in_view;
+          int best = -1;
+          double best_d = 2.0;
+          for (std::size_t q = 0; q < kps.size(); ++q) {
+            const double d = cv::norm(cv::Point2d(kps[q].pt) - px);
+            if (d < best_d) best_d = d, best = static_cast<int>(q);
+          }
+          if (best < 0) continue;
+          ++detected;
+          double dmin = 1e30;
+          int arg = -1;
+          for (int r = 0; r < m.descriptors.rows; ++r) {
+            const double d = cv::norm(desc.row(best), m.descriptors.row(r), cv::NORM_L2SQR);
+            if (d < dmin) dmin = d, arg = r;
+          }
+          nearest += arg == static_cast<int>(p);
+        }
+        if (!dump.empty()) {
+          cv::Mat vis = f.image.clone();
+          for (const cv::KeyPoint& kp : kps) cv::circle(vis, kp.pt, 2, cv::Scalar(255, 0, 0), 1);
+          for (const cv::Point3f& q : m.points) {
+            const cv::Point3d pc = plan.poses[i]->apply(cv::Point3d(q));
+            if (pc.z > 0) cv::drawMarker(vis, project(world.rig().camera, pc), cv::Scalar(0, 255, 0), cv::MARKER_CROSS, 5);
+          }
+          cv::imwrite(dump + "/coverage_" + to_string(kind) + "_" + std::to_string(i) + ".png", vis);
+        }
+        std::printf("   coverage %s frame %3d: %zu keypoints; map points in view %d, keypoint on them %d, nearest descriptor %d\n",
+                    to_string(kind), i, kps.size(), in_view, detected, nearest);
+      }
+    }
     for (std::size_t k = 0; k < reps.size(); ++k) {
       const SequenceReport& rep = reps[k];
       std::printf("klt %d smooth %d  %s\n", modes[k], smooth_modes[k], rep.summary().c_str());

@@ -14,7 +14,10 @@
 //    KLT may still pose the frame, up to `max_frames_without_detection` frames after the last
 //    successful detection;
 //  - full detection: detector + PoseEstimator (match, RANSAC, LM, checks). From LOST or
-//    INITIALIZING this runs on every frame (relocalisation).
+//    INITIALIZING this runs on every frame (relocalisation);
+//  - optionally (MapGrowthOptions) a detection posed on enough of the scan's own points becomes a
+//    keyframe, and its unmatched keypoints that meet an earlier keyframe's are triangulated into
+//    the working map, so the track goes on where the scan did not reach.
 // A frame never inherits a pose it did not earn: when the checks fail the result has no pose.
 //
 // Thread safety: one Tracker per thread (it owns the detector's buffers and the temporal state).
@@ -62,10 +65,39 @@ struct KltOptions {
   void check() const;
 };
 
+// Map growth: the scan anchors only what the projector lit, and a camera that moves away from it
+// (an orbit that puts the head in front of the lit backdrop) soon sees too few map points. A
+// detection posed on `min_inliers` of the scan's own points, with a small predicted sigma, that
+// has moved far enough from the last keyframe becomes one: its keypoints that matched no map
+// point are matched (2-NN ratio test) with those of the last `keyframes` keyframes, oldest first,
+// and the pairs whose two rays meet (reprojection within `max_reprojection_px` in both frames, in
+// front of both, at `min_parallax_deg` at least) are triangulated from the two poses and added to
+// the tracker's working map. Only poses on the scan's points make keyframes, so errors do not
+// compound from grown point to grown point. The scan's map (`Tracker::map()`, what is saved) is
+// not changed, and reset() drops the grown points: they are only as good as the poses they came
+// from. Off by default, like KLT (video only; ignored when `independent`).
+struct MapGrowthOptions {
+  bool enabled = false;
+  int min_inliers = 40;               // a keyframe's detection must have this many scan-map inliers ...
+  double max_position_sigma_percent = 0.5;  // ... and a predicted position sigma this small
+  double min_baseline_percent = 4.0;  // camera centre moved this far from the last keyframe (% of depth)
+  double ratio = 0.7;                 // Lowe ratio of the keyframe-to-keyframe matches
+  double max_reprojection_px = 1.0;
+  double min_parallax_deg = 2.0;
+  int max_points = 3000;              // grown points at most (the map's matching cost grows with them)
+  // A detection whose inliers are mostly grown points is refused above this predicted position
+  // sigma (%), as a KLT pose is.
+  double max_grown_position_sigma_percent = 0.75;
+  int keyframes = 4;                  // kept to triangulate against (the oldest gives the widest baseline)
+  // Throws InvalidArgument naming the field.
+  void check() const;
+};
+
 struct TrackerOptions {
   FrameCheckOptions frame_check;
   PoseEstimatorOptions pose;
   KltOptions klt;
+  MapGrowthOptions growth;
   // Treat every frame on its own (still images): no KLT, no temporal state beyond the state name.
   bool independent = false;
   // Throws InvalidArgument naming the field.
@@ -98,7 +130,8 @@ struct FrameResult {
   int guided_matches = 0;
   bool weak_seed_tried = false, weak_seed_kept = false;
   int weak_seed_inliers = 0, weak_guided_matches = 0;
-  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "guided", "planar", "rivals", "klt" (those that ran), "total"
+  int grown_points = 0;  // map points this frame added (MapGrowthOptions; 0 unless it became a keyframe)
+  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "guided", "planar", "rivals", "klt", "grow" (those that ran), "total"
 
   bool has_pose() const { return cam_from_world.has_value(); }
 };
@@ -114,10 +147,16 @@ class Tracker {
 
   // Frame: camera-sized CV_8UC1, CV_8UC3 (BGR) or CV_8UC4 (BGRA). Anything else: InvalidArgument.
   FrameResult track(const cv::Mat& frame);
-  // Forgets the temporal state (state back to INITIALIZING, frame counter to 0); keeps the map.
+  // Forgets the temporal state (state back to INITIALIZING, frame counter to 0) and the grown map
+  // points; keeps the scan's map.
   void reset();
 
-  const SurfaceMap& map() const { return map_; }
+  // The scan's map, without grown points.
+  const SurfaceMap& map() const { return scan_map_; }
+  // What frames are matched against: the scan's map, then the points grown from keyframes so far
+  // (MapGrowthOptions), `grown_points()` of them.
+  const SurfaceMap& working_map() const { return map_; }
+  int grown_points() const { return static_cast<int>(map_.size() - scan_map_.size()); }
   const TrackerOptions& options() const { return options_; }
   TrackingState state() const { return state_; }
 
@@ -126,8 +165,12 @@ class Tracker {
   FrameResult track_detection(const cv::Mat& grey);
   void finish(FrameResult& result, const cv::Mat& grey, const std::vector<cv::Point2f>& pixels,
               const std::vector<cv::Point3f>& points);
+  // MapGrowthOptions: makes this detection frame a keyframe when it qualifies; returns the points added.
+  int scan_inliers(const PoseEstimate& estimate) const;  // inliers on the scan's own map points
+  int grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors, const PoseEstimate& estimate);
 
-  SurfaceMap map_;
+  SurfaceMap scan_map_;  // as given
+  SurfaceMap map_;       // what the estimator matches against: the scan's map and the grown points
   cv::Ptr<cv::Feature2D> detector_;
   TrackerOptions options_;
   PoseEstimator estimator_;
@@ -141,6 +184,15 @@ class Tracker {
   std::optional<RigidTransform> previous_pose_;
   int detection_inliers_ = 0;
   int frames_since_detection_ = 0;
+  // Map growth: the last keyframes' poses and their keypoints that neither matched a map point nor
+  // were triangulated yet.
+  struct Keyframe {
+    RigidTransform cam_from_world;
+    double depth = 0;  // median inlier depth
+    std::vector<cv::KeyPoint> keypoints;
+    cv::Mat descriptors;
+  };
+  std::vector<Keyframe> keyframes_;  // oldest first, at most MapGrowthOptions::keyframes
 };
 
 // Grey CV_8UC1 view/copy of a tracker frame; throws InvalidArgument naming `what` when the frame is
