@@ -84,7 +84,20 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
         const int votes = static_cast<int>(std::count(hyp, hyp + count, hyp[i]));
         if (votes > best_votes) best_votes = votes, best = i;
       }
-      if (best_votes < count && best_votes < 3) continue;
+      if (best_votes < count && best_votes < 3) {
+        // Outvoted two to one: the epipolar line decides when it rules the minority out. At an
+        // occlusion edge the neighbour on the other surface proposes its own surface's label (the
+        // default scene's bunny against the backdrop: (20,10) beside (25,5), 5.6 px off the line).
+        if (best_votes < 2 || !params.arbitrate_disagreement) continue;
+        bool minority_off = true;
+        for (int i = 0; i < count; ++i) {
+          if (hyp[i] == hyp[best]) continue;
+          const auto [c2, r2] = hyp[i];
+          if (c2 >= 0 && c2 < cols && r2 >= 0 && r2 < rows && distance(k, c2, r2) < params.min_alternative_px)
+            minority_off = false;
+        }
+        if (!minority_off) continue;
+      }
       const auto [col, row] = hyp[best];
       bool from[4] = {false, false, false, false};  // sides whose neighbour agrees
       for (int i = 0; i < count; ++i)

@@ -20,6 +20,9 @@ struct NodePropagationParams {
   double min_alternative_px = 4.0;  // twice max_epipolar_px
   double max_spacing_ratio = 1.5;  // a step to a neighbour must be as long as the curve's others
   int rounds = 6;                  // labelled crossings teach their neighbours in turn
+  // Two neighbours against one: the two win when the one's label lies off the epipolar line
+  // (beyond min_alternative_px); otherwise disagreeing neighbours propose nothing.
+  bool arbitrate_disagreement = true;
 };
 
 struct PropagatedLabel {

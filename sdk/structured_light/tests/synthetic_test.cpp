@@ -47,7 +47,7 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
                 s.visible_decoded);
     ASSERT_GT(s.visible, 200) << "scene " << k;
     EXPECT_GE(s.correct, 0.99 * s.decoded) << "scene " << k;  // 99.5% over the 20-scene sweep (docs)
-    EXPECT_GE(s.visible_decoded, 0.93 * s.visible) << "scene " << k;  // measured 95.3% and 97.4% (GCC)
+    EXPECT_GE(s.visible_decoded, 0.93 * s.visible) << "scene " << k;  // measured 95.9% and 97.4% (GCC)
     EXPECT_LE(s.median_error_mm, 0.5) << "scene " << k;
     EXPECT_GT(s.median_depth_mm, 900.0) << "scene " << k;
   }
@@ -69,8 +69,30 @@ TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
   const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
   std::printf("islands off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
               off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
-  // Measured: 315 -> 322 found of 338 (GCC Release), the same wrong labels.
+  // Measured: 315 -> 322 found of 338 (GCC Release; 324 with the propagation's arbitration), the
+  // same wrong labels.
   EXPECT_GE(on.visible_decoded, off.visible_decoded + 5);
+  EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
+}
+
+// At the default scene's bunny/backdrop edges a crossing's neighbour on the other surface proposes
+// that surface's label; two neighbours on the crossing's own surface outvote it when its label
+// lies off the epipolar line.
+TEST(SyntheticTest, PropagationArbitratesAnOutvotedNeighbourByTheEpipolarLine) {
+  const LoadedRig rig = sim::default_rig();
+  const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
+  const cv::Mat image = render_pattern(pattern);
+  const sim::Scene scene = sim::parse_scene(sim::default_scene_text(), "default scene", GRIDLIGHT_DATA_DIR).scene;
+  const sim::VirtualRig vr(rig.rig, scene, synthetic::realistic(1));
+  const sim::RenderedFrame frame = vr.render(image, {}, 0);
+  ScanOptions without;
+  without.decoder.propagation_arbitration = false;
+  const synthetic::TruthScore off = synthetic::score(Scanner(pattern, rig.rig, without).scan(frame.image), frame, pattern);
+  const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
+  std::printf("arbitration off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
+              off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
+  // Measured: 322 -> 324 found of 338 (GCC Release), the same wrong labels.
+  EXPECT_GE(on.visible_decoded, off.visible_decoded + 2);
   EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
 }
 

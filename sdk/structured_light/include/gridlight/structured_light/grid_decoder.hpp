@@ -92,6 +92,10 @@ struct GridDecoderOptions {
   // when they agree, the label is free, on its epipolar line (the labels one stripe off are not)
   // and not both its stripes read as other colours.
   bool node_propagation = true;
+  // With node_propagation: two neighbours against one still label the crossing when the one's
+  // label lies clearly off the epipolar line (at an occlusion edge the neighbour on the other
+  // surface proposes that surface's label).
+  bool propagation_arbitration = true;
   // Keep only crossings where both stripes continue on both sides (two samples each within
   // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
   // a three-armed "crossing" of two unrelated stripes; its label would be wrong.
