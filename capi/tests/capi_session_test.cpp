@@ -361,20 +361,17 @@ TEST(CApiSessionCreate, OptionsAreValidated) {
   ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << last_error();
   gridlight_session_destroy(s);
   s = nullptr;
-  // A 0.2.0 struct ends before grow_map: accepted, with the default.
-  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
-  o.struct_size = offsetof(gridlight_session_options, grow_map);
-  o.grow_map = 7;  // beyond the old struct: never read
-  ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << last_error();
-  gridlight_session_destroy(s);
-  s = nullptr;
-  // A 0.1.0 struct ends before smooth_pose; it is accepted and gets the default.
-  o = GRIDLIGHT_SESSION_OPTIONS_INIT;
-  o.struct_size = offsetof(gridlight_session_options, smooth_pose);
-  o.smooth_pose = 7;  // beyond the old struct: never read
-  ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << last_error();
-  gridlight_session_destroy(s);
-  s = nullptr;
+  // Older structs (0.1.0 ends before smooth_pose, 0.2.0 before grow_map) are accepted and the
+  // fields they lack get their defaults: what lies beyond them is never read.
+  for (const size_t old_size : {offsetof(gridlight_session_options, smooth_pose), offsetof(gridlight_session_options, grow_map)}) {
+    o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+    o.struct_size = static_cast<uint32_t>(old_size);
+    if (old_size <= offsetof(gridlight_session_options, smooth_pose)) o.smooth_pose = 7;
+    o.grow_map = 7;
+    ASSERT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_OK) << old_size << ": " << last_error();
+    gridlight_session_destroy(s);
+    s = nullptr;
+  }
   o = GRIDLIGHT_SESSION_OPTIONS_INIT;
   o.canvas_width = 10;
   EXPECT_EQ(gridlight_session_create(rig, &o, &s), GRIDLIGHT_ERROR_INVALID_ARGUMENT);

@@ -53,10 +53,11 @@ TEST(SyntheticTest, DefaultSceneAndASphere) {
   }
 }
 
-// The default scene leaves an island of stripes on the bunny's flank that neither the colour
-// code (too few stripes) nor the family-wise epipolar decoding (no decoded partner) can label;
-// decoding it jointly through its crossings' epipolar lines recovers it without a wrong label.
-TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
+// The default scene's frame scored with a decoder stage turned off (`off`) and with the defaults.
+struct StageEffect {
+  synthetic::TruthScore off, on;
+};
+StageEffect default_scene_without(void (*turn_off)(GridDecoderOptions&), const char* stage) {
   const LoadedRig rig = sim::default_rig();
   const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
   const cv::Mat image = render_pattern(pattern);
@@ -64,36 +65,35 @@ TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
   const sim::VirtualRig vr(rig.rig, scene, synthetic::realistic(1));
   const sim::RenderedFrame frame = vr.render(image, {}, 0);
   ScanOptions without;
-  without.decoder.island_decoding = false;
-  const synthetic::TruthScore off = synthetic::score(Scanner(pattern, rig.rig, without).scan(frame.image), frame, pattern);
-  const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
-  std::printf("islands off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
-              off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
+  turn_off(without.decoder);
+  StageEffect e;
+  e.off = synthetic::score(Scanner(pattern, rig.rig, without).scan(frame.image), frame, pattern);
+  e.on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
+  std::printf("%s off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", stage, e.off.visible_decoded,
+              e.off.decoded - e.off.correct, e.on.visible_decoded, e.on.decoded - e.on.correct, e.on.visible);
+  return e;
+}
+
+// The default scene leaves an island of stripes on the bunny's flank that neither the colour
+// code (too few stripes) nor the family-wise epipolar decoding (no decoded partner) can label;
+// decoding it jointly through its crossings' epipolar lines recovers it without a wrong label.
+TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
+  const StageEffect e = default_scene_without([](GridDecoderOptions& o) { o.island_decoding = false; }, "islands");
   // Measured: 315 -> 322 found of 338 (GCC Release; 324 with the propagation's arbitration), the
   // same wrong labels.
-  EXPECT_GE(on.visible_decoded, off.visible_decoded + 5);
-  EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
+  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 5);
+  EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
 }
 
 // At the default scene's bunny/backdrop edges a crossing's neighbour on the other surface proposes
 // that surface's label; two neighbours on the crossing's own surface outvote it when its label
 // lies off the epipolar line.
 TEST(SyntheticTest, PropagationArbitratesAnOutvotedNeighbourByTheEpipolarLine) {
-  const LoadedRig rig = sim::default_rig();
-  const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
-  const cv::Mat image = render_pattern(pattern);
-  const sim::Scene scene = sim::parse_scene(sim::default_scene_text(), "default scene", GRIDLIGHT_DATA_DIR).scene;
-  const sim::VirtualRig vr(rig.rig, scene, synthetic::realistic(1));
-  const sim::RenderedFrame frame = vr.render(image, {}, 0);
-  ScanOptions without;
-  without.decoder.propagation_arbitration = false;
-  const synthetic::TruthScore off = synthetic::score(Scanner(pattern, rig.rig, without).scan(frame.image), frame, pattern);
-  const synthetic::TruthScore on = synthetic::score(Scanner(pattern, rig.rig).scan(frame.image), frame, pattern);
-  std::printf("arbitration off: %d found, %d wrong; on: %d found, %d wrong (of %d visible)\n", off.visible_decoded,
-              off.decoded - off.correct, on.visible_decoded, on.decoded - on.correct, on.visible);
+  const StageEffect e =
+      default_scene_without([](GridDecoderOptions& o) { o.propagation_arbitration = false; }, "arbitration");
   // Measured: 322 -> 324 found of 338 (GCC Release), the same wrong labels.
-  EXPECT_GE(on.visible_decoded, off.visible_decoded + 2);
-  EXPECT_LE(on.decoded - on.correct, off.decoded - off.correct);
+  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 2);
+  EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
 }
 
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,

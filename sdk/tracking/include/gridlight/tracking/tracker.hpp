@@ -86,7 +86,8 @@ struct MapGrowthOptions {
   double min_parallax_deg = 2.0;
   int max_points = 3000;              // grown points at most (the map's matching cost grows with them)
   // A detection whose inliers are mostly grown points is refused above this predicted position
-  // sigma (%), as a KLT pose is.
+  // sigma (%), as a KLT pose is: the sigma models pixel noise only, not the grown points'
+  // triangulation error.
   double max_grown_position_sigma_percent = 0.75;
   int keyframes = 4;                  // kept to triangulate against (the oldest gives the widest baseline)
   // Throws InvalidArgument naming the field.
