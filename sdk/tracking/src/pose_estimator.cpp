@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "gridlight/core/error.hpp"
+#include "row_selection.hpp"
 
 namespace gridlight {
 
@@ -389,10 +390,7 @@ PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptio
   }
   for (std::size_t p = 0; p < partitions_.size(); ++p) {
     partitions_[p].map_index = rows[p];
-    partitions_[p].descriptors.create(static_cast<int>(rows[p].size()), map.descriptors.cols, map.descriptors.type());
-    for (std::size_t k = 0; k < rows[p].size(); ++k) {
-      map.descriptors.row(rows[p][k]).copyTo(partitions_[p].descriptors.row(static_cast<int>(k)));
-    }
+    partitions_[p].descriptors = detail::select_rows(map.descriptors, rows[p]);
   }
 }
 
@@ -413,10 +411,7 @@ std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::Key
   for (std::size_t p = 0; p < buckets; ++p) {
     const Partition& part = partitions_[p];
     if (query_rows[p].empty() || part.descriptors.rows < 2) continue;
-    cv::Mat query(static_cast<int>(query_rows[p].size()), descriptors.cols, descriptors.type());
-    for (std::size_t q = 0; q < query_rows[p].size(); ++q) {
-      descriptors.row(query_rows[p][q]).copyTo(query.row(static_cast<int>(q)));
-    }
+    const cv::Mat query = detail::select_rows(descriptors, query_rows[p]);
     std::vector<std::vector<cv::DMatch>> knn;
     if (options_.matcher == MatcherKind::kFlann) {
       cv::Ptr<cv::flann::IndexParams> index =

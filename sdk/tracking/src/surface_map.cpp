@@ -8,6 +8,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/tracking/tracker.hpp"
+#include "row_selection.hpp"
 
 namespace gridlight {
 
@@ -235,10 +236,7 @@ SurfaceMap build_map(const cv::Mat& reference, const cv::Mat& depth, const std::
                           " off it, " + std::to_string(s.discontinuity) + " on depth edges); need " +
                           std::to_string(options.min_points));
   }
-  map.descriptors.create(static_cast<int>(kept_rows.size()), descriptors.cols, descriptors.type());
-  for (std::size_t k = 0; k < kept_rows.size(); ++k) {
-    descriptors.row(kept_rows[k]).copyTo(map.descriptors.row(static_cast<int>(k)));
-  }
+  map.descriptors = detail::select_rows(descriptors, kept_rows);
   return map;
 }
 

@@ -10,6 +10,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/geometry/camera_model.hpp"
+#include "row_selection.hpp"
 
 namespace gridlight {
 
@@ -213,6 +214,15 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   return r;
 }
 
+void Tracker::keep_untaken(Keyframe& keyframe, const std::vector<char>& taken) {
+  std::vector<int> rest;
+  for (std::size_t i = 0; i < taken.size(); ++i)
+    if (!taken[i]) rest.push_back(static_cast<int>(i));
+  if (rest.size() == taken.size()) return;
+  keyframe.keypoints = detail::select_items(keyframe.keypoints, rest);
+  keyframe.descriptors = detail::select_rows(keyframe.descriptors, rest);
+}
+
 int Tracker::scan_inliers(const PoseEstimate& est) const {
   const int scan_points = static_cast<int>(scan_map_.size());
   return static_cast<int>(std::count_if(est.inlier_map_indices.begin(), est.inlier_map_indices.end(),
@@ -240,15 +250,10 @@ int Tracker::grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat&
   // The keypoints the map already explains are not new points.
   std::set<std::pair<float, float>> used;
   for (const cv::Point2f& p : est.inlier_pixels) used.insert({p.x, p.y});
-  Keyframe next{pose, depth, {}, cv::Mat()};
-  std::vector<int> rows;
-  for (std::size_t i = 0; i < keypoints.size(); ++i) {
-    if (used.count({keypoints[i].pt.x, keypoints[i].pt.y})) continue;
-    next.keypoints.push_back(keypoints[i]);
-    rows.push_back(static_cast<int>(i));
-  }
-  next.descriptors.create(static_cast<int>(rows.size()), descriptors.cols, descriptors.type());
-  for (std::size_t k = 0; k < rows.size(); ++k) descriptors.row(rows[k]).copyTo(next.descriptors.row(static_cast<int>(k)));
+  std::vector<int> unused;
+  for (std::size_t i = 0; i < keypoints.size(); ++i)
+    if (!used.count({keypoints[i].pt.x, keypoints[i].pt.y})) unused.push_back(static_cast<int>(i));
+  Keyframe next{pose, depth, detail::select_items(keypoints, unused), detail::select_rows(descriptors, unused)};
 
   // Each new keypoint is tried against the keyframes oldest first (the widest baseline); one it
   // was triangulated with is taken out of both lists.
@@ -265,10 +270,8 @@ int Tracker::grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat&
     for (std::size_t i = 0; i < taken.size(); ++i)
       if (!taken[i]) query.push_back(static_cast<int>(i));
     if (query.empty()) break;
-    cv::Mat q(static_cast<int>(query.size()), next.descriptors.cols, next.descriptors.type());
-    for (std::size_t k = 0; k < query.size(); ++k) next.descriptors.row(query[k]).copyTo(q.row(static_cast<int>(k)));
     std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(q, kf.descriptors, knn, 2);
+    matcher.knnMatch(detail::select_rows(next.descriptors, query), kf.descriptors, knn, 2);
     // One new keypoint per keyframe keypoint: the closest claim wins.
     std::map<int, cv::DMatch> best_for;
     for (const auto& m : knn) {
@@ -312,37 +315,19 @@ int Tracker::grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat&
       kf_taken[kf_index] = 1;
     }
     // What this keyframe gave is in the map now: not offered again.
-    std::vector<cv::KeyPoint> kept;
-    std::vector<int> kept_rows;
-    for (std::size_t i = 0; i < kf.keypoints.size(); ++i)
-      if (!kf_taken[i]) kept.push_back(kf.keypoints[i]), kept_rows.push_back(static_cast<int>(i));
-    if (kept.size() != kf.keypoints.size()) {
-      cv::Mat d(static_cast<int>(kept_rows.size()), kf.descriptors.cols, kf.descriptors.type());
-      for (std::size_t k = 0; k < kept_rows.size(); ++k) kf.descriptors.row(kept_rows[k]).copyTo(d.row(static_cast<int>(k)));
-      kf.keypoints = std::move(kept);
-      kf.descriptors = d;
-    }
+    keep_untaken(kf, kf_taken);
   }
   if (!new_points.empty()) {
-    // A new descriptor matrix: the scan's map shares the old one's data.
-    cv::Mat grown(map_.descriptors.rows + static_cast<int>(new_rows.size()), map_.descriptors.cols, map_.descriptors.type());
-    map_.descriptors.copyTo(grown.rowRange(0, map_.descriptors.rows));
-    for (std::size_t k = 0; k < new_rows.size(); ++k)
-      next.descriptors.row(new_rows[k]).copyTo(grown.row(map_.descriptors.rows + static_cast<int>(k)));
+    // A new matrix: the scan's map shares the old one's data.
+    cv::Mat grown;
+    cv::vconcat(map_.descriptors, detail::select_rows(next.descriptors, new_rows), grown);
     map_.descriptors = grown;
     map_.keypoints.insert(map_.keypoints.end(), new_keypoints.begin(), new_keypoints.end());
     map_.points.insert(map_.points.end(), new_points.begin(), new_points.end());
     estimator_ = PoseEstimator(map_, detector_norm(detector_), options_.pose);
   }
   // The new keyframe keeps only what it did not triangulate.
-  std::vector<cv::KeyPoint> rest;
-  std::vector<int> rest_rows;
-  for (std::size_t i = 0; i < next.keypoints.size(); ++i)
-    if (!taken[i]) rest.push_back(next.keypoints[i]), rest_rows.push_back(static_cast<int>(i));
-  cv::Mat rest_desc(static_cast<int>(rest_rows.size()), next.descriptors.cols, next.descriptors.type());
-  for (std::size_t k = 0; k < rest_rows.size(); ++k) next.descriptors.row(rest_rows[k]).copyTo(rest_desc.row(static_cast<int>(k)));
-  next.keypoints = std::move(rest);
-  next.descriptors = rest_desc;
+  keep_untaken(next, taken);
   keyframes_.push_back(std::move(next));
   if (static_cast<int>(keyframes_.size()) > g.keyframes) keyframes_.erase(keyframes_.begin());
   return static_cast<int>(new_points.size());

@@ -194,6 +194,8 @@ class Tracker {
     cv::Mat descriptors;
   };
   std::vector<Keyframe> keyframes_;  // oldest first, at most MapGrowthOptions::keyframes
+  // Drops the keypoints (and their descriptor rows) flagged in `taken`.
+  static void keep_untaken(Keyframe& keyframe, const std::vector<char>& taken);
 };
 
 // Grey CV_8UC1 view/copy of a tracker frame; throws InvalidArgument naming `what` when the frame is
