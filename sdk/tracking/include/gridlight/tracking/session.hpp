@@ -74,11 +74,12 @@ class Session {
   void set_map(SurfaceMap map);
 
   FrameResult track(const cv::Mat& frame);
-  // Back to INITIALIZING against the same map.
+  // Back to INITIALIZING against the same map (points grown from keyframes are dropped).
   void reset();
 
   bool has_map() const { return tracker_ != nullptr; }
-  // Throws InvalidState when there is no map.
+  // The scan's map, what save_surface_map() writes (without grown points). Throws InvalidState
+  // when there is no map.
   const SurfaceMap& map() const;
   const SurfaceMapStats& map_stats() const { return map_stats_; }
   const RigCalibration& rig() const { return rig_; }
