@@ -32,6 +32,21 @@ double epipolar_distance(const cv::Matx33d& F, const cv::Point2d& cam_px, const 
   return std::abs(line[0] * prj_px.x + line[1] * prj_px.y + line[2]) / n;
 }
 
+std::optional<RayApproach> closest_approach(const cv::Vec3d& origin_a, const cv::Vec3d& dir_a, const cv::Vec3d& origin_b,
+                                            const cv::Vec3d& dir_b) {
+  const cv::Vec3d w0 = origin_a - origin_b;
+  const double b = dir_a.dot(dir_b), d = dir_a.dot(w0), e = dir_b.dot(w0);
+  const double denom = 1.0 - b * b;
+  if (denom < 1e-12) return std::nullopt;
+  RayApproach r;
+  r.s = (b * e - d) / denom;
+  r.u = (e - b * d) / denom;
+  const cv::Vec3d p1 = origin_a + r.s * dir_a, p2 = origin_b + r.u * dir_b;
+  r.gap = cv::norm(p1 - p2);
+  r.midpoint = 0.5 * (p1 + p2);
+  return r;
+}
+
 cv::Point3d triangulate(const RigCalibration& rig, const cv::Point2d& cam_px, const cv::Point2d& prj_px,
                         double* ray_gap) {
   // Both rays in the camera frame: camera ray from the origin, projector ray from its centre.
@@ -41,22 +56,14 @@ cv::Point3d triangulate(const RigCalibration& rig, const cv::Point2d& cam_px, co
   const cv::Matx33d Rt = rig.prj_from_cam.R.t();
   const cv::Vec3d c2 = -(Rt * rig.prj_from_cam.t);
   const cv::Vec3d d2 = cv::normalize(Rt * cv::Vec3d(np.x, np.y, 1.0));
-  // Closest points o + s d1 and c2 + u d2.
-  const cv::Vec3d w0 = -c2;
-  const double b = d1.dot(d2), d = d1.dot(w0), e = d2.dot(w0);
-  const double denom = 1.0 - b * b;
-  if (denom < 1e-12) {
+  const std::optional<RayApproach> r = closest_approach(cv::Vec3d(0, 0, 0), d1, c2, d2);
+  if (!r) {
     if (ray_gap) *ray_gap = std::numeric_limits<double>::infinity();
     const double nan = std::numeric_limits<double>::quiet_NaN();
     return {nan, nan, nan};
   }
-  const double s = (b * e - d) / denom;
-  const double u = (e - b * d) / denom;
-  const cv::Vec3d p1 = s * d1;
-  const cv::Vec3d p2 = c2 + u * d2;
-  if (ray_gap) *ray_gap = cv::norm(p1 - p2);
-  const cv::Vec3d m = 0.5 * (p1 + p2);
-  return {m[0], m[1], m[2]};
+  if (ray_gap) *ray_gap = r->gap;
+  return {r->midpoint[0], r->midpoint[1], r->midpoint[2]};
 }
 
 }  // namespace gridlight

@@ -135,17 +135,19 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
   return out;
 }
 
+double median_depth(const RigidTransform& cam_from_world, const std::vector<cv::Point3f>& points_in_world) {
+  std::vector<double> depth;
+  depth.reserve(points_in_world.size());
+  for (const cv::Point3f& p : points_in_world) depth.push_back(cam_from_world.apply(cv::Vec3d(p.x, p.y, p.z))[2]);
+  std::nth_element(depth.begin(), depth.begin() + depth.size() / 2, depth.end());
+  return depth[depth.size() / 2];
+}
+
 PoseSigma pose_sigma(const RefinedPose& pose, const std::vector<cv::Point3f>& points, const CameraIntrinsics& camera) {
   const double inf = std::numeric_limits<double>::infinity();
   if (pose.inliers.size() < 4) return {inf, inf};
-  std::vector<cv::Point3f> in_points;
-  std::vector<double> depth;
-  for (int i : pose.inliers) {
-    in_points.push_back(points[i]);
-    depth.push_back(pose.cam_from_world.apply(cv::Vec3d(points[i].x, points[i].y, points[i].z))[2]);
-  }
-  std::nth_element(depth.begin(), depth.begin() + depth.size() / 2, depth.end());
-  const double distance = depth[depth.size() / 2];
+  const std::vector<cv::Point3f> in_points = detail::select_items(points, pose.inliers);
+  const double distance = median_depth(pose.cam_from_world, in_points);
   const cv::Vec3d rvec = pose.cam_from_world.rodrigues(), tvec = pose.cam_from_world.t;
   std::vector<cv::Point2f> projected;
   cv::Mat jacobian;  // 2N x (3 rotation, 3 translation, 4 focal/centre, distortion)
@@ -673,12 +675,9 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
   const cv::Vec3d c = plane.centroid, e1 = plane.axis(0);
   const cv::Vec3d n = cv::normalize(plane.axis(2));
   const cv::Vec3d u = cv::normalize(e1 - n * n.dot(e1)), v = n.cross(u);
-  std::vector<double> depth;
-  for (const cv::Point3f& p : inlier_points) depth.push_back(winner.apply(cv::Vec3d(p.x, p.y, p.z))[2]);
-  std::nth_element(depth.begin(), depth.begin() + depth.size() / 2, depth.end());
   // Vote bins of two inlier thresholds on the plane at the median depth: a right pair's shift
   // differs from its rivals' by its keypoint error only.
-  const double bin = 2.0 * options_.ransac_threshold_px * depth[depth.size() / 2] / map.camera.fx;
+  const double bin = 2.0 * options_.ransac_threshold_px * median_depth(winner, inlier_points) / map.camera.fx;
   if (!(bin > 0)) return std::nullopt;
   // Every frame keypoint back-projected onto the plane under the winner: the winner and a
   // symmetric alias put the plane in the same place, so these points serve every rival.

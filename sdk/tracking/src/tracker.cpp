@@ -10,6 +10,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/geometry/camera_model.hpp"
+#include "gridlight/geometry/rig.hpp"
 #include "row_selection.hpp"
 
 namespace gridlight {
@@ -190,7 +191,7 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.weak_seed_kept = est.weak_seed_kept;
   r.weak_seed_inliers = est.weak_seed_inliers;
   r.weak_guided_matches = est.weak_guided_matches;
-  if (est.cam_from_world && 2 * scan_inliers(est) < est.inliers &&
+  if (est.cam_from_world && grown_points() > 0 && 2 * scan_inliers(est) < est.inliers &&
       est.sigma.position_percent > options_.growth.max_grown_position_sigma_percent) {
     // Grown points carry their triangulation errors, which the sigma (pixel noise only) does not
     // see: a pose that stands mostly on them needs the tighter limit. A camera sliding off the
@@ -237,10 +238,7 @@ int Tracker::grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat&
   // 115-150 inliers, its KLT frames to 2.3 deg / 4.6 %).
   if (scan_inliers(est) < g.min_inliers || est.sigma.position_percent > g.max_position_sigma_percent) return 0;
   const RigidTransform& pose = *est.cam_from_world;
-  std::vector<double> depths;
-  for (const cv::Point3f& p : est.inlier_points) depths.push_back(pose.apply(cv::Point3d(p)).z);
-  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  const double depth = depths[depths.size() / 2];
+  const double depth = median_depth(pose, est.inlier_points);
   const cv::Vec3d centre = pose.target_origin_in_source();
   if (!keyframes_.empty()) {
     const Keyframe& last = keyframes_.back();
@@ -291,14 +289,9 @@ int Tracker::grow_map(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat&
       // World rays of the two keypoints; the point is the middle of their closest approach.
       const cv::Vec3d da = kf_pose.R.t() * unproject(map_.camera, a.pt), db = pose.R.t() * unproject(map_.camera, b.pt);
       if (da.dot(db) > min_cos_parallax) continue;
-      const cv::Vec3d w = kf_centre - centre;
-      const double aa = da.dot(da), ab = da.dot(db), bb = db.dot(db), aw = da.dot(w), bw = db.dot(w);
-      const double det = aa * bb - ab * ab;
-      if (!(det > 1e-12)) continue;
-      const double sa = (ab * bw - bb * aw) / det, sb = (aa * bw - ab * aw) / det;
-      if (!(sa > 0 && sb > 0)) continue;
-      const cv::Vec3d x = 0.5 * ((kf_centre + sa * da) + (centre + sb * db));
-      const cv::Point3d world(x[0], x[1], x[2]);
+      const std::optional<RayApproach> meet = closest_approach(kf_centre, da, centre, db);
+      if (!meet || !(meet->s > 0 && meet->u > 0)) continue;
+      const cv::Point3d world(meet->midpoint[0], meet->midpoint[1], meet->midpoint[2]);
       const cv::Point3d in_kf = kf_pose.apply(world), in_cur = pose.apply(world);
       if (!(in_kf.z > 0 && in_cur.z > 0)) continue;
       if (cv::norm(project(map_.camera, in_kf) - cv::Point2d(a.pt)) > g.max_reprojection_px ||

@@ -1,6 +1,7 @@
 #pragma once
 // The projector-camera rig: two devices and the transform between them.
 
+#include <optional>
 #include <string>
 
 #include "gridlight/geometry/camera_model.hpp"
@@ -26,6 +27,17 @@ struct RigCalibration {
 // camera pixel.
 double epipolar_distance(const cv::Matx33d& F, const cv::Point2d& cam_px_undistorted,
                          const cv::Point2d& prj_px_undistorted);
+
+// Closest approach of the rays origin_a + s * dir_a and origin_b + u * dir_b (unit directions):
+// s, u, the midpoint of the two closest points and their distance. Empty for (nearly) parallel
+// rays. Both triangulations of the SDK (camera-projector, and two tracked camera views) use it.
+struct RayApproach {
+  double s = 0, u = 0;
+  cv::Vec3d midpoint;
+  double gap = 0;
+};
+std::optional<RayApproach> closest_approach(const cv::Vec3d& origin_a, const cv::Vec3d& dir_a, const cv::Vec3d& origin_b,
+                                            const cv::Vec3d& dir_b);
 
 // Triangulates a camera pixel and a projector pixel (both raw, i.e. distorted) by the midpoint of
 // the two rays. Returns the point in the camera frame; `ray_gap` (optional) gets the distance

@@ -347,6 +347,10 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
                                    const CameraIntrinsics& camera, const PoseEstimatorOptions& options,
                                    RefinedPose& pose);
 
+// Median depth (camera Z) of world points under `cam_from_world`: the scene distance the
+// position figures are percentages of. `points_in_world` must not be empty.
+double median_depth(const RigidTransform& cam_from_world, const std::vector<cv::Point3f>& points_in_world);
+
 // Predicted standard deviations of `pose` from its inliers at 1 px noise per coordinate: the
 // largest marginal of (J^T J)^-1 for the rotation (deg) and for the camera centre (% of the
 // inliers' median depth). Infinite when the inliers do not constrain the pose.
