@@ -20,6 +20,7 @@
 // those keypoints have that map point as their nearest descriptor: where a loss comes from (the
 // map out of view, no keypoint detected there, or the descriptor no longer matching).
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -171,6 +172,8 @@ int main(int argc, char** argv) {
         cv::Mat desc, grey;
         cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
         detector->detectAndCompute(grey, cv::noArray(), kps, desc);
+        std::vector<cv::DMatch> nearest_of;  // each frame keypoint's nearest map descriptor
+        if (!kps.empty()) cv::BFMatcher(cv::NORM_L2).match(desc, m.descriptors, nearest_of);
         int in_view = 0, detected = 0, nearest = 0;
         for (std::size_t p = 0; p < m.points.size(); ++p) {
           const cv::Point3d pc = plan.poses[i]->apply(cv::Point3d(m.points[p]));
@@ -186,13 +189,7 @@ int main(int argc, char** argv) {
           }
           if (best < 0) continue;
           ++detected;
-          double dmin = 1e30;
-          int arg = -1;
-          for (int r = 0; r < m.descriptors.rows; ++r) {
-            const double d = cv::norm(desc.row(best), m.descriptors.row(r), cv::NORM_L2SQR);
-            if (d < dmin) dmin = d, arg = r;
-          }
-          nearest += arg == static_cast<int>(p);
+          nearest += nearest_of[best].trainIdx == static_cast<int>(p);
         }
         if (!dump.empty()) {
           cv::Mat vis = f.image.clone();
