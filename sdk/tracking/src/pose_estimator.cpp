@@ -13,6 +13,7 @@
 
 #include "gridlight/core/error.hpp"
 #include "row_selection.hpp"
+#include "similarity_votes.hpp"
 
 namespace gridlight {
 
@@ -64,6 +65,27 @@ void PoseEstimatorOptions::check() const {
   if (!(rival_sigmas >= 0)) throw InvalidArgument("pose: rival_sigmas must be >= 0");
   if (!(evidence_radius_px > 0)) throw InvalidArgument("pose: evidence_radius_px must be > 0");
   if (rival_k < 1 || rival_k > 64) throw InvalidArgument("pose: rival_k must be in [1, 64]");
+  if (cluster_seed && candidate_k < 1) throw InvalidArgument("pose: cluster_seed needs candidate_k >= 1");
+  if (!(cluster_turn_bin_deg >= 1 && cluster_turn_bin_deg <= 360)) {
+    throw InvalidArgument("pose: cluster_turn_bin_deg must be in [1, 360]");
+  }
+  if (!(cluster_scale_bin > 1)) throw InvalidArgument("pose: cluster_scale_bin must be > 1");
+  if (!(cluster_position_bin_fraction > 0 && cluster_position_bin_fraction <= 1)) {
+    throw InvalidArgument("pose: cluster_position_bin_fraction must be in (0, 1]");
+  }
+  if (cluster_peaks < 1 || cluster_peaks > 16) throw InvalidArgument("pose: cluster_peaks must be in [1, 16]");
+  if (cluster_ransac_iterations < 1) throw InvalidArgument("pose: cluster_ransac_iterations must be >= 1");
+  if (cluster_seed_inliers < 4 || cluster_seed_inliers > min_inliers) {
+    throw InvalidArgument("pose: cluster_seed_inliers must be in [4, min_inliers]");
+  }
+  if (!(cluster_distinct_px > 0)) throw InvalidArgument("pose: cluster_distinct_px must be > 0");
+  if (!(cluster_rival_sigmas >= 0)) throw InvalidArgument("pose: cluster_rival_sigmas must be >= 0");
+  if (!(cluster_min_explained_fraction >= 0 && cluster_min_explained_fraction <= 1)) {
+    throw InvalidArgument("pose: cluster_min_explained_fraction must be in [0, 1]");
+  }
+  if (!(cluster_support_ratio > 0 && cluster_support_ratio <= 1)) {
+    throw InvalidArgument("pose: cluster_support_ratio must be in (0, 1]");
+  }
 }
 
 namespace {
@@ -626,6 +648,150 @@ PoseEstimator::WeakSeedPose PoseEstimator::weak_seed_pose(const std::vector<cv::
   return out;
 }
 
+PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<cv::KeyPoint>& keypoints,
+                                                             const cv::Mat& descriptors,
+                                                             const std::vector<Match>& candidates,
+                                                             int* clusters_tried, TrackingReason* refusal) const {
+  const SurfaceMap& map = *map_;
+  const cv::Size image = map.camera.image_size;
+  std::vector<std::pair<int, int>> pairs;
+  pairs.reserve(candidates.size());
+  for (const Match& c : candidates) pairs.emplace_back(c.map, c.frame);
+  const detail::SimilarityVoteBins bins{options_.cluster_turn_bin_deg, options_.cluster_scale_bin,
+                                        options_.cluster_position_bin_fraction * std::max(image.width, image.height)};
+  const std::vector<std::vector<int>> clusters =
+      detail::similarity_clusters(map.keypoints, keypoints, pairs, cv::Point2f(image.width * 0.5f, image.height * 0.5f),
+                                  bins, options_.cluster_peaks, options_.cluster_seed_inliers);
+  const double side =
+      options_.weak_seed_spread_fraction * std::min(image.width, image.height);
+  std::vector<std::pair<int, RigidTransform>> seeds;  // candidate support and pose of every seed and grown pose
+  WeakSeedPose best;
+  int best_support = -1;
+  *refusal = TrackingReason::kNone;
+  for (const std::vector<int>& cluster : clusters) {
+    // One pair per frame keypoint and per map point, the closest in descriptor first.
+    std::vector<int> order = cluster;
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      return candidates[a].distance != candidates[b].distance ? candidates[a].distance < candidates[b].distance : a < b;
+    });
+    order.erase(std::unique(order.begin(), order.end()), order.end());
+    std::unordered_map<int, bool> frame_used, map_used;
+    std::vector<Match> picked;
+    for (int k : order) {
+      const Match& c = candidates[k];
+      if (frame_used[c.frame] || map_used[c.map]) continue;
+      frame_used[c.frame] = map_used[c.map] = true;
+      picked.push_back(c);
+    }
+    if (static_cast<int>(picked.size()) < options_.cluster_seed_inliers) continue;
+    ++*clusters_tried;
+    std::vector<cv::Point3f> points;
+    std::vector<cv::Point2f> pixels;
+    correspondences(picked, keypoints, points, pixels);
+    cv::Mat rvec, tvec, inliers;
+    bool found = false;
+    try {
+      found = cv::solvePnPRansac(points, pixels, K_of(map.camera), map.camera.distortion_mat(), rvec, tvec, false,
+                                 options_.cluster_ransac_iterations, static_cast<float>(options_.ransac_threshold_px),
+                                 options_.ransac_confidence, inliers, solver_flag(options_.solver));
+    } catch (const cv::Exception&) {
+      found = false;
+    }
+    if (!found || inliers.rows < options_.cluster_seed_inliers || !cv::checkRange(rvec) || !cv::checkRange(tvec)) {
+      continue;
+    }
+    RefinedPose seed = refine_pose(points, pixels, map.camera,
+                                   RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec)),
+                                   options_.ransac_threshold_px, options_.lm_iterations);
+    // cv::solvePnPRansac ends with EPnP on its inliers, which on a planar set can land far off
+    // (32 RANSAC inliers, 9 left after LM, on a rig-a warp): those inliers are solved again by
+    // SQPnP, and that pose is the seed when LM keeps more of them from it.
+    if (seed.inliers.size() < static_cast<std::size_t>(inliers.rows)) {
+      std::vector<cv::Point3f> r_points;
+      std::vector<cv::Point2f> r_pixels;
+      for (int k = 0; k < inliers.rows; ++k) {
+        r_points.push_back(points[inliers.at<int>(k)]);
+        r_pixels.push_back(pixels[inliers.at<int>(k)]);
+      }
+      cv::Mat r, t;
+      bool solved = false;
+      try {
+        solved = cv::solvePnP(r_points, r_pixels, K_of(map.camera), map.camera.distortion_mat(), r, t, false,
+                              cv::SOLVEPNP_SQPNP) &&
+                 cv::checkRange(r) && cv::checkRange(t);
+      } catch (const cv::Exception&) {
+        solved = false;
+      }
+      if (solved) {
+        RefinedPose again = refine_pose(points, pixels, map.camera,
+                                        RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t)),
+                                        options_.ransac_threshold_px, options_.lm_iterations);
+        if (again.inliers.size() > seed.inliers.size()) seed = std::move(again);
+      }
+    }
+    // A seed LM keeps (almost) whole. Every such seed is a pose the frame's candidates argue for.
+    if (static_cast<int>(seed.inliers.size()) < options_.cluster_seed_inliers ||
+        static_cast<double>(seed.inliers.size()) < options_.min_refined_fraction * inliers.rows) {
+      continue;
+    }
+    // On a checkerboard a corner's orientation is ambiguous by a half turn, so the board's
+    // symmetric alias gathers a cluster as well as the true pose, and guided matching finds
+    // look-alikes for either. What tells them apart is how many frame keypoints have the pose's
+    // map point among their few nearest descriptors (candidate support).
+    seeds.push_back({static_cast<int>(candidate_support(keypoints, candidates, seed.cam_from_world).size()),
+                     seed.cam_from_world});
+    std::vector<cv::Point3f> seed_points;
+    std::vector<cv::Point2f> seed_pixels;
+    std::vector<float> seed_distance;
+    float min_x = 1e30f, min_y = 1e30f, max_x = -1e30f, max_y = -1e30f;
+    for (int i : seed.inliers) {
+      seed_points.push_back(points[i]);
+      seed_pixels.push_back(pixels[i]);
+      seed_distance.push_back(picked[i].distance);
+      min_x = std::min(min_x, pixels[i].x), max_x = std::max(max_x, pixels[i].x);
+      min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
+    }
+    if (max_x - min_x < side || max_y - min_y < side) continue;
+    std::nth_element(seed_distance.begin(), seed_distance.begin() + seed_distance.size() / 2, seed_distance.end());
+    const float cap = static_cast<float>(options_.guided_distance_factor) * seed_distance[seed_distance.size() / 2];
+    WeakSeedPose grown = weak_seed_pose(keypoints, descriptors, seed, seed_points, seed_pixels, cap);
+    if (!grown.kept) continue;
+    const int support = static_cast<int>(candidate_support(keypoints, candidates, grown.pose.cam_from_world).size());
+    seeds.push_back({support, grown.pose.cam_from_world});
+    if (support > best_support) {
+      best_support = support;
+      best = std::move(grown);
+    }
+  }
+  if (best_support < 0) return {};
+  // A distinct pose, grown or not, with nearly the winner's support makes the choice a guess.
+  // Distinct: it moves the winner's inliers by more than cluster_distinct_px (median), which a
+  // turned or a shifted alias does and a less precise seed of the same pose does not.
+  std::vector<cv::Point3f> best_points;
+  std::vector<cv::Point2f> best_pixels;
+  for (int i : best.pose.inliers) {
+    best_points.push_back(best.points[i]);
+    best_pixels.push_back(best.pixels[i]);
+  }
+  for (const auto& [support, pose] : seeds) {
+    std::vector<double> moved = residuals(best_points, best_pixels, map.camera, pose);
+    std::nth_element(moved.begin(), moved.begin() + moved.size() / 2, moved.end());
+    if (moved[moved.size() / 2] > options_.cluster_distinct_px && support >= options_.cluster_support_ratio * best_support) {
+      *refusal = TrackingReason::kAmbiguousPose;
+      return {};
+    }
+  }
+  // A shifted alias of a repetitive pattern (the board moved by whole squares) can gather the
+  // fullest cluster when the true view is mostly out of the frame; it puts many map points in
+  // view that the frame does not show (rig-a: 100 of 254 explained, the true pose 78 of 125).
+  const Evidence own = evidence(keypoints, best.pose.cam_from_world);
+  if (own.explained < options_.cluster_min_explained_fraction * own.in_view) {
+    *refusal = TrackingReason::kLowInlierRatio;
+    return {};
+  }
+  return best;
+}
+
 PoseEstimator::Evidence PoseEstimator::evidence(const std::vector<cv::KeyPoint>& keypoints,
                                                 const RigidTransform& cam_from_world,
                                                 std::vector<uchar>* explained) const {
@@ -867,10 +1033,25 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   // and did not pose, still lacks matches (the reason it had without the weak seed).
   const TrackingReason too_few =
       est.matches < needed_for_seed ? TrackingReason::kTooFewMatches : TrackingReason::kTooFewInliers;
-  if (est.matches < needed) {
-    est.reason = TrackingReason::kTooFewMatches;
+  // Step 2d at any exit before a pose: none of steps 1-2c found one.
+  const auto cluster_or = [&](TrackingReason reason) {
+    if (options_.cluster_seed && !candidates.empty()) {
+      TrackingReason refusal = TrackingReason::kNone;
+      WeakSeedPose c = cluster_seed_pose(keypoints, descriptors, candidates, &est.clusters_tried, &refusal);
+      timer.lap(est.timings, "cluster");
+      if (refusal != TrackingReason::kNone) reason = refusal;
+      if (c.kept) {
+        est.cluster_seed_kept = true;
+        if (trace) trace->cluster_seed_kept = true;
+        est.matches = std::max(est.matches, static_cast<int>(c.matches.size()));
+        return finish_pose(keypoints, descriptors, rival_candidates, std::move(c.pose), std::move(c.matches),
+                           std::move(c.points), std::move(c.pixels), std::move(est), trace, timer, true);
+      }
+    }
+    est.reason = reason;
     return est;
-  }
+  };
+  if (est.matches < needed) return cluster_or(TrackingReason::kTooFewMatches);
   std::vector<cv::Point3f> points;
   std::vector<cv::Point2f> pixels;
   correspondences(matches, keypoints, points, pixels);
@@ -888,9 +1069,8 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   }
   if (!found || inliers.rows < 4 || !cv::checkRange(rvec) || !cv::checkRange(tvec)) {
     timer.lap(est.timings, "pnp");
-    est.reason = too_few;
     est.inliers = inliers.rows;
-    return est;
+    return cluster_or(too_few);
   }
   const RigidTransform initial = RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
   RefinedPose refined = refine_pose(points, pixels, map_->camera, initial,
@@ -1015,13 +1195,20 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   if (static_cast<int>(refined.inliers.size()) < options_.min_inliers || !refinement_holds) {
     est.inliers = static_cast<int>(refined.inliers.size());
     est.rms_px = refined.rms_px;
-    est.reason = too_few;
-    return est;
+    return cluster_or(too_few);
   }
   if (!from_candidates && !from_weak_seed && est.matches < options_.min_matches) {
-    est.reason = TrackingReason::kTooFewMatches;
-    return est;
+    return cluster_or(TrackingReason::kTooFewMatches);
   }
+  return finish_pose(keypoints, descriptors, rival_candidates, std::move(refined), std::move(final_matches),
+                     std::move(points), std::move(pixels), std::move(est), trace, timer, false);
+}
+
+PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                        const std::vector<Match>& rival_candidates, RefinedPose refined,
+                                        std::vector<Match> final_matches, std::vector<cv::Point3f> points,
+                                        std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
+                                        StageTimer& timer, bool from_cluster) const {
   // The descriptor cap of guided matching, the winner's and its rivals' (step 3d).
   float max_distance = 0;
   {
@@ -1084,6 +1271,11 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     // on the rig-a board the half-turn rival of a right pose ties on most warps (the pattern is
     // nearly symmetric), and there the descriptors that chose the winner decide.
     if (rival && rival->margin() <= -options_.rival_sigmas) est.reason = TrackingReason::kAmbiguousPose;
+    // A pose from clustered candidates stood on no ratio test, so a rival ahead of it by fewer
+    // sigmas refuses it (rig-a pair 3 -> 1: a quarter-turn alias 2.5 sigmas behind the true pose).
+    if (rival && from_cluster && rival->margin() <= -options_.cluster_rival_sigmas) {
+      est.reason = TrackingReason::kAmbiguousPose;
+    }
     timer.lap(est.timings, "rivals");
   }
   est.inliers = static_cast<int>(refined.inliers.size());

@@ -112,6 +112,7 @@ TEST(GuidedMatching, AWeakSeedRecoversThePoseTheGlobalRatioTestMisses) {
 
   PoseEstimatorOptions off;
   off.weak_seed_guided = false;
+  off.cluster_seed = false;  // step 2d alone (cluster_seed_test.cpp)
   const PoseEstimate without = PoseEstimator(s.map, cv::NORM_L2, off).estimate(keypoints, descriptors);
   // The global ratio test keeps the distinctive points and few else: a seed, not a pose.
   EXPECT_FALSE(without.cam_from_world.has_value());
@@ -140,7 +141,9 @@ TEST(GuidedMatching, AWrongSeedGainsNoSupport) {
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
   make_frame(s, truth, wrong, keypoints, descriptors);
-  const PoseEstimate est = PoseEstimator(s.map, cv::NORM_L2).estimate(keypoints, descriptors);
+  PoseEstimatorOptions weak_only;
+  weak_only.cluster_seed = false;  // this is step 2c's test; step 2d could find the pattern's own pose
+  const PoseEstimate est = PoseEstimator(s.map, cv::NORM_L2, weak_only).estimate(keypoints, descriptors);
   EXPECT_TRUE(est.weak_seed_tried);
   EXPECT_FALSE(est.weak_seed_kept);
   EXPECT_LT(est.weak_guided_matches, PoseEstimatorOptions{}.weak_min_inliers);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <memory>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -109,6 +110,56 @@ TEST(Session, RefusesTheCheckerboardsQuarterTurnAlias) {
   ASSERT_TRUE(right.has_pose()) << to_string(right.reason);
   EXPECT_LT(rotation_error_deg(*right.cam_from_world, board_to_cam(2) * board_to_cam(8).inverse()), 1.0);
   EXPECT_GT(right.evidence_explained, right.rival_explained);
+}
+
+// Seeds from clustered candidates (PoseEstimator step 2d) on real board pairs: scan view 04,
+// track the white-light frame of view 02, where the board turned 177 deg. The ratio test leaves
+// too few inliers (no pose without the step); the candidates' similarity votes seed the right one.
+// Pair 03 -> 01: the fullest cluster grows a quarter-turn alias that step 3d's sign test leaves
+// 2.5 sigmas behind its rival, under the 4 a ratio-test pose is held to; a cluster pose is held
+// to 2, and is refused.
+TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  cv::FileStorage fs(dir + "calibration.yml", cv::FileStorage::READ);
+  auto board_to_cam = [&](int view) {
+    cv::Mat r, t;
+    fs["camRvecs"][view - 1] >> r;
+    fs["camTvecs"][view - 1] >> t;
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    return RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3)));
+  };
+  auto session = [&](int a, const PoseEstimatorOptions& pose) {
+    SessionOptions o;
+    o.tracker.independent = true;
+    o.tracker.pose = pose;
+    auto s = std::make_unique<Session>(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
+    s->scan(cv::imread(dir + cv::format("colorGrid%02d.png", a)), cv::imread(dir + cv::format("lightGrid%02d.png", a)));
+    return s;
+  };
+  const cv::Mat frame_2 = cv::imread(dir + "lightGrid02.png"), frame_1 = cv::imread(dir + "lightGrid01.png");
+  PoseEstimatorOptions off;
+  off.cluster_seed = false;
+  EXPECT_FALSE(session(4, off)->track(frame_2).has_pose());
+  const FrameResult right = session(4, {})->track(frame_2);
+  ASSERT_TRUE(right.has_pose()) << to_string(right.reason);
+  EXPECT_TRUE(right.cluster_seed_kept);
+  EXPECT_GE(right.clusters_tried, 1);
+  const RigidTransform truth_42 = board_to_cam(2) * board_to_cam(4).inverse();
+  EXPECT_LT(rotation_error_deg(*right.cam_from_world, truth_42), 1.0);
+  EXPECT_LT(cv::norm(right.cam_from_world->inverse().t - truth_42.inverse().t), 0.01 * cv::norm(truth_42.t));
+
+  PoseEstimatorOptions lax;
+  lax.cluster_rival_sigmas = lax.rival_sigmas;
+  const FrameResult alias = session(3, lax)->track(frame_1);
+  ASSERT_TRUE(alias.has_pose()) << to_string(alias.reason);
+  EXPECT_TRUE(alias.cluster_seed_kept);
+  EXPECT_GT(rotation_error_deg(*alias.cam_from_world, board_to_cam(1) * board_to_cam(3).inverse()), 45.0);
+  const FrameResult refused = session(3, {})->track(frame_1);
+  EXPECT_FALSE(refused.has_pose());
+  EXPECT_EQ(refused.reason, TrackingReason::kAmbiguousPose);
 }
 
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh

@@ -68,6 +68,8 @@ int g_second_opinion = -1;
 int g_weak_seed = -1, g_weak_seed_inliers = -1, g_weak_min_inliers = -1, g_guided_rounds = -1;
 double g_weak_max_px = -1, g_weak_kept = -1;
 int g_weak_resolve = -1, g_lm_iterations = -1, g_weak_rounds = -1;
+int g_cluster = -1, g_cluster_peaks = -1, g_cluster_iterations = -1, g_cluster_inliers = -1;
+double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
@@ -99,6 +101,13 @@ SessionOptions eval_options() {
   if (g_weak_resolve >= 0) o.tracker.pose.weak_seed_resolve = g_weak_resolve != 0;
   if (g_lm_iterations > 0) o.tracker.pose.lm_iterations = g_lm_iterations;
   if (g_weak_rounds > 0) o.tracker.pose.weak_rounds = g_weak_rounds;
+  if (g_cluster >= 0) o.tracker.pose.cluster_seed = g_cluster != 0;
+  if (g_cluster_peaks > 0) o.tracker.pose.cluster_peaks = g_cluster_peaks;
+  if (g_cluster_iterations > 0) o.tracker.pose.cluster_ransac_iterations = g_cluster_iterations;
+  if (g_cluster_inliers > 0) o.tracker.pose.cluster_seed_inliers = g_cluster_inliers;
+  if (g_cluster_turn > 0) o.tracker.pose.cluster_turn_bin_deg = g_cluster_turn;
+  if (g_cluster_scale > 0) o.tracker.pose.cluster_scale_bin = g_cluster_scale;
+  if (g_cluster_position > 0) o.tracker.pose.cluster_position_bin_fraction = g_cluster_position;
   if (g_one_thread) o.map_features.threads = o.frame_features.threads = 1;
   return o;
 }
@@ -341,6 +350,7 @@ struct EvidenceRow {
   int right_inliers = 0, final_inliers = 0;  // final inliers, and those at the true projection
   double truth_rms = 0;                      // RMS of the final inliers under the true pose (px)
   bool weak = false;                         // the pose stands on a weak seed (step 2c)
+  bool cluster = false;                      // the pose stands on a seed from clustered candidates (step 2d)
   double margin() const {
     const int n = winner_only + rival_only;
     return rival < 0 ? 1e9 : n == 0 ? 0.0 : (winner_only - rival_only) / std::sqrt(static_cast<double>(n));
@@ -381,6 +391,7 @@ EvidenceRow evidence_row(const SurfaceMap& map, cv::Feature2D& detector, const c
     row.truth_rms = t.final_inliers.empty() ? 0.0 : std::sqrt(sum2 / t.final_inliers.size());
     row.final_inliers = static_cast<int>(t.final_inliers.size());
     row.weak = t.weak_seed_kept;
+    row.cluster = t.cluster_seed_kept;
   }
   if (g_evidence_tries) {
     const PoseEstimator::Evidence te = estimator.evidence(kps, truth);
@@ -405,7 +416,7 @@ void print_evidence(const char* label, const EvidenceRow& r) {
               "true projection (RMS %.2f px there)%s%s\n", label, r.error_deg,
               r.error_pct, r.explained, r.in_view, r.turn, r.rival, r.rival_in_view,
               r.explained > 0 ? static_cast<double>(r.rival) / r.explained : 0.0, r.rival_deg, r.rival_pct, r.winner_only,
-              r.rival_only, r.rival >= 0 ? r.margin() : 0.0, r.right_inliers, r.final_inliers, r.truth_rms, r.weak ? " (weak seed)" : "",
+              r.rival_only, r.rival >= 0 ? r.margin() : 0.0, r.right_inliers, r.final_inliers, r.truth_rms, r.weak ? " (weak seed)" : r.cluster ? " (cluster seed)" : "",
               r.refused ? "  -> refused" : "");
 }
 
@@ -499,7 +510,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
             << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
             << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
-            << r.weak_seed_kept << '\n';
+            << r.weak_seed_kept << ',' << r.clusters_tried << ',' << r.cluster_seed_kept << ',' << r.evidence_in_view
+            << ',' << r.evidence_explained << '\n';
       }
     }
     const double max_rot = rot.empty() ? NAN : *std::max_element(rot.begin(), rot.end());
@@ -599,7 +611,8 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
             << r.inliers << ',' << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
             << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
-            << r.weak_seed_kept << '\n';
+            << r.weak_seed_kept << ',' << r.clusters_tried << ',' << r.cluster_seed_kept << ',' << r.evidence_in_view
+            << ',' << r.evidence_explained << '\n';
       }
     }
   }
@@ -649,6 +662,13 @@ int main(int argc, char** argv) {
     else if (a == "--weak-resolve") g_weak_resolve = std::atoi(v.c_str());
     else if (a == "--lm-iterations") g_lm_iterations = std::atoi(v.c_str());
     else if (a == "--weak-rounds") g_weak_rounds = std::atoi(v.c_str());
+    else if (a == "--cluster") g_cluster = std::atoi(v.c_str());
+    else if (a == "--cluster-peaks") g_cluster_peaks = std::atoi(v.c_str());
+    else if (a == "--cluster-iterations") g_cluster_iterations = std::atoi(v.c_str());
+    else if (a == "--cluster-inliers") g_cluster_inliers = std::atoi(v.c_str());
+    else if (a == "--cluster-turn") g_cluster_turn = std::atof(v.c_str());
+    else if (a == "--cluster-scale") g_cluster_scale = std::atof(v.c_str());
+    else if (a == "--cluster-position") g_cluster_position = std::atof(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {
@@ -669,7 +689,7 @@ int main(int argc, char** argv) {
     std::ofstream csv;
     if (!csv_path.empty()) {
       csv.open(csv_path);
-      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept\n";
+      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept,clusters_tried,cluster_kept,evidence_in_view,evidence_explained\n";
     }
     bool pass = true;
     if (mode == "rotation" || mode == "both") pass = run_rotation(rig, pattern, per_view, seed, views, csv) && pass;

@@ -13,8 +13,9 @@
 // jitter, the error of the frame-to-frame motion, to compare with the unsmoothed sessions.
 //                                  [--dump DIR] [--csv FILE] [--scene SCENE.yml]
 //                                  [--max-pos-sigma PERCENT] [--frame-hessian H] [--map-hessian H]
-//                                  [--frame-cap N] [--coverage STEP] [--growth 0|1]
+//                                  [--frame-cap N] [--coverage STEP] [--growth 0|1] [--cluster 0|1]
 // --growth 1 turns on TrackerOptions::growth (map growth from keyframes) in every session.
+// --cluster 0 turns off PoseEstimatorOptions::cluster_seed (seeds from clustered candidates).
 // --coverage STEP prints, every STEP frames of each sequence, how many map points the true pose
 // puts inside the frame, how many of those a frame keypoint sits on (within 2 px), and how many of
 // those keypoints have that map point as their nearest descriptor: where a loss comes from (the
@@ -54,6 +55,7 @@ int main(int argc, char** argv) {
   int frame_cap = -1;
   int coverage_step = 0;
   int growth = -1;  // < 0: the default of MapGrowthOptions
+  int cluster = -1;  // < 0: the default of PoseEstimatorOptions::cluster_seed
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--frames") frames = std::atoi(v.c_str());
@@ -77,6 +79,7 @@ int main(int argc, char** argv) {
     else if (a == "--frame-cap") frame_cap = std::atoi(v.c_str());
     else if (a == "--coverage") coverage_step = std::atoi(v.c_str());
     else if (a == "--growth") growth = std::atoi(v.c_str());
+    else if (a == "--cluster") cluster = std::atoi(v.c_str());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -127,6 +130,7 @@ int main(int argc, char** argv) {
     if (map_hessian >= 0) options.map_features.hessian_threshold = map_hessian;
     if (frame_cap >= 0) options.frame_features.max_keypoints = frame_cap;
     if (growth >= 0) options.tracker.growth.enabled = growth != 0;
+    if (cluster >= 0) options.tracker.pose.cluster_seed = cluster != 0;
     sessions.push_back(make_scanned_session(world, options, source, &scan));
     raw.push_back(sessions.back().get());
   }

@@ -18,6 +18,14 @@
 //               uncertainty), with a ratio test among those local candidates: the checkerboard's
 //               corners all look alike globally, but rarely within a few pixels. RANSAC + LM on
 //               these, twice; the pose then needs many inliers and the usual chain below.
+//  2d. cluster  (cluster_seed, on by default; when 1-2c gave no pose, whatever stopped them) every
+//               frame keypoint's candidate_k nearest map points vote, Hough-style, for the 2D
+//               similarity (turn, scale, shift) that carries the reference image onto the frame;
+//               the fullest bins, one pair per keypoint and per map point, are each a RANSAC
+//               problem of their own, far cleaner than all the candidates together: a wrong
+//               candidate on repetitive texture points at a look-alike elsewhere, each at its own
+//               offset, while the right ones agree. A seed found there is grown as in 2c and
+//               judged like any other pose.
 //  3. refine    cv::solvePnPRefineLM on the inliers, then the inliers are recounted with the refined
 //               pose (threshold again) and refined once more; RMS is over the final inliers.
 //  3b. guided   (optional, on by default) with the refined pose, every map point is projected and
@@ -162,6 +170,31 @@ struct PoseEstimatorOptions {
   // it poses far more (pairs 16 of 56, warps 82 % / 86 %) with no gross pose at these defaults,
   // but with weak_rounds = 3 a quarter-turn alias got through that the rival test missed.
   bool weak_seed_resolve = false;
+  // Step 2d, a seed from clustered candidates: the candidate_k nearest map points of every frame
+  // keypoint vote in bins of cluster_turn_bin_deg, a size ratio of cluster_scale_bin and
+  // cluster_position_bin_fraction of the image's longer side (where the similarity puts the
+  // reference image's centre); the cluster_peaks fullest distinct bins, in turn, get
+  // cluster_ransac_iterations of RANSAC, and a seed of cluster_seed_inliers inliers that LM keeps
+  // and that spreads like a weak seed is grown by step 2c's guided matching. Needs candidate_k >= 1.
+  bool cluster_seed = true;
+  double cluster_turn_bin_deg = 30.0;
+  double cluster_scale_bin = 2.0;
+  double cluster_position_bin_fraction = 0.125;
+  int cluster_peaks = 3;
+  int cluster_ransac_iterations = 1000;
+  int cluster_seed_inliers = 8;
+  // Every cluster's seed is grown; the grown pose with the most candidate support (frame
+  // keypoints whose candidate_k nearest map points hold one it projects within the RANSAC
+  // threshold) is kept, unless another seed or grown pose that moves its inliers by more than
+  // cluster_distinct_px (median) has cluster_support_ratio of that support (kAmbiguousPose).
+  double cluster_distinct_px = 8.0;
+  double cluster_support_ratio = 0.7;
+  // The kept pose must explain (step 3d's evidence) at least this share of the map points it puts
+  // in view, else kLowInlierRatio.
+  double cluster_min_explained_fraction = 0.5;
+  // Step 3d refuses a pose from step 2d when its best rival leads by this many sigmas (instead of
+  // rival_sigmas): such a pose stood on no ratio test.
+  double cluster_rival_sigmas = 2.0;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
   // projection) are counted; when they favour the rival by this many standard deviations of an
@@ -206,13 +239,17 @@ struct PoseEstimate {
   // (0 when not tried); the pose stands on it when weak_seed_kept.
   bool weak_seed_tried = false, weak_seed_kept = false;
   int weak_seed_inliers = 0, weak_guided_matches = 0;
+  // Step 2d: the clusters whose RANSAC was tried (0 when the step did not run); the pose stands on
+  // one when cluster_seed_kept.
+  int clusters_tried = 0;
+  bool cluster_seed_kept = false;
   // Step 3b: guided matches of the last round (0 when it did not run).
   int guided_matches = 0;
   // The final inliers: frame pixel and map point.
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
   std::vector<int> inlier_map_indices;
-  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "guided", "planar", "rivals"
+  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "rivals"
 };
 
 // What each step of one estimate kept, for evaluation against ground truth (where the right
@@ -225,6 +262,7 @@ struct PoseTrace {
   std::vector<int> final_inliers;             // into `final_pairs`
   bool candidate_kept = false;  // the pose stands on candidate support (step 2b)
   bool weak_seed_kept = false;  // the pose stands on guided matching from a weak seed (step 2c)
+  bool cluster_seed_kept = false;  // the pose stands on a seed from clustered candidates (step 2d)
   std::optional<RigidTransform> weak_seed;  // the weak seed's pose, when step 2c ran
   bool guided_kept = false;
   std::optional<RigidTransform> passed;  // the pose that passed the verdict, before step 3d
@@ -297,6 +335,17 @@ class PoseEstimator {
   WeakSeedPose weak_seed_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                               const RefinedPose& seed, const std::vector<cv::Point3f>& seed_points,
                               const std::vector<cv::Point2f>& seed_pixels, float max_distance) const;
+  // Step 2d from the candidates; a kept pose when one of the clusters' seeds grows (step 2c).
+  WeakSeedPose cluster_seed_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                 const std::vector<Match>& candidates, int* clusters_tried,
+                                 TrackingReason* refusal) const;
+  // Steps 3b-4 on a pose that has its support (refined on `final_matches`, parallel to
+  // points/pixels); `from_cluster` when it comes from step 2d.
+  PoseEstimate finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                           const std::vector<Match>& rival_candidates, RefinedPose refined,
+                           std::vector<Match> final_matches, std::vector<cv::Point3f> points,
+                           std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
+                           StageTimer& timer, bool from_cluster) const;
   struct Rival {
     RigidTransform cam_from_world;
     Evidence evidence;

@@ -131,8 +131,11 @@ struct FrameResult {
   int guided_matches = 0;
   bool weak_seed_tried = false, weak_seed_kept = false;
   int weak_seed_inliers = 0, weak_guided_matches = 0;
+  // Clustered candidates (step 2d): clusters tried, whether the pose stands on one.
+  int clusters_tried = 0;
+  bool cluster_seed_kept = false;
   int grown_points = 0;  // map points this frame added (MapGrowthOptions; 0 unless it became a keyframe)
-  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "guided", "planar", "rivals", "klt", "grow" (those that ran), "total"
+  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "cluster", "guided", "planar", "rivals", "klt", "grow" (those that ran), "total"
 
   bool has_pose() const { return cam_from_world.has_value(); }
 };
