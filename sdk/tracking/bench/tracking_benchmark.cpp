@@ -3,6 +3,9 @@
 //  - KltTrack:  the same sequence in order with KLT between detections (a detection at least every
 //               8 frames and whenever the inliers drop).
 //  - KltGrowthTrack: KltTrack with map growth (keyframes triangulated into the map).
+//  - LostFrames: frames of pure noise (nothing to match), each a full detection as from LOST, with
+//               the seeds from clustered candidates (the default) and without: what a frame that
+//               finds no pose costs.
 //  - OrbBaseline: the OpenCV peer, cv::ORB(1000) + BFMatcher Hamming 2-NN ratio + solvePnPRansac,
 //               against an ORB map anchored on the same depth.
 // Frames are rendered before timing. Each benchmark reports the median per-frame time
@@ -43,6 +46,7 @@ struct Fixture {
   std::unique_ptr<SyntheticWorld> world;
   sim::RenderedFrame reference;
   std::vector<cv::Mat> frames;  // 60 consecutive frames of the 300-frame orbit (~0.3 deg per frame)
+  std::vector<cv::Mat> noise;   // 30 frames of the noise sequence
 };
 
 const Fixture& fixture() {
@@ -52,6 +56,8 @@ const Fixture& fixture() {
     x.reference = x.world->reference();
     const auto plan = x.world->plan(SequenceKind::kOrbit, 300);
     for (int i = 0; i < 60; ++i) x.frames.push_back(x.world->render(plan, SequenceKind::kOrbit, i).image);
+    const auto noise = x.world->plan(SequenceKind::kNoise, 30);
+    for (int i = 0; i < 30; ++i) x.noise.push_back(x.world->render(noise, SequenceKind::kNoise, i).image);
     return x;
   }();
   return f;
@@ -77,7 +83,7 @@ void report(benchmark::State& state, const std::string& name, const std::vector<
 }
 
 void track_sequence(benchmark::State& state, bool klt, const std::string& name, bool previous = false,
-                    bool growth = false) {
+                    bool growth = false, bool noise = false, bool cluster = true) {
   const Fixture& f = fixture();
   SessionOptions o;
   o.tracker.klt.enabled = klt;
@@ -89,14 +95,16 @@ void track_sequence(benchmark::State& state, bool klt, const std::string& name, 
     o.tracker.pose.weak_seed_guided = false;
     o.tracker.pose.guided_rounds = 1;
     o.tracker.pose.lm_iterations = 20;
+    o.tracker.pose.cluster_seed = false;
   }
+  o.tracker.pose.cluster_seed = o.tracker.pose.cluster_seed && cluster;
   Session session(f.world->rig(), o, [&](const cv::Mat&) { return f.world->ground_truth_scan(); });
   session.scan(f.reference.image, f.reference.image);
   std::vector<double> ms, wall;
   int posed = 0;
   for (auto _ : state) {
     session.reset();
-    for (const cv::Mat& frame : f.frames) {
+    for (const cv::Mat& frame : noise ? f.noise : f.frames) {
       const double c0 = thread_cpu_ms();
       const auto t0 = Clock::now();
       const FrameResult r = session.track(frame);
@@ -113,6 +121,10 @@ void BM_FullTrack(benchmark::State& state) { track_sequence(state, false, "full"
 void BM_KltTrack(benchmark::State& state) { track_sequence(state, true, "klt"); }
 void BM_KltGrowthTrack(benchmark::State& state) { track_sequence(state, true, "klt_growth", false, true); }
 void BM_FullTrackPrevious(benchmark::State& state) { track_sequence(state, false, "full_previous", true); }
+void BM_LostFrames(benchmark::State& state) { track_sequence(state, false, "lost", false, false, true); }
+void BM_LostFramesWithoutClusters(benchmark::State& state) {
+  track_sequence(state, false, "lost_no_cluster", false, false, true, false);
+}
 
 void BM_OrbBaseline(benchmark::State& state) {
   const Fixture& f = fixture();
@@ -157,6 +169,8 @@ BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_KltGrowthTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OrbBaseline)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_FullTrackPrevious)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LostFrames)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LostFramesWithoutClusters)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
@@ -177,9 +191,14 @@ int main(int argc, char** argv) {
                 m.at("klt_growth") / m.at("orb"), m.at("klt_growth") / m.at("klt"));
   }
   if (m.count("full") && m.count("full_previous") && m.count("orb")) {
-    std::printf("without the weak-seed stage, one guided round and 20 LM iterations: full %.2f ms, %.2fx the ORB "
+    std::printf("without the weak-seed and cluster stages, one guided round and 20 LM iterations: full %.2f ms, %.2fx the ORB "
                 "baseline (current / previous %.2fx)\n", m.at("full_previous"), m.at("full_previous") / m.at("orb"),
                 m.at("full") / m.at("full_previous"));
+  }
+  if (m.count("lost") && m.count("lost_no_cluster") && m.count("orb")) {
+    std::printf("a frame with nothing to match (noise, as from LOST): %.2f ms, %.2fx the ORB baseline; without the "
+                "cluster stage %.2f ms (%.2fx with / without)\n", m.at("lost"), m.at("lost") / m.at("orb"),
+                m.at("lost_no_cluster"), m.at("lost") / m.at("lost_no_cluster"));
   }
   return 0;
 }

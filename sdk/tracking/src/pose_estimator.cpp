@@ -688,11 +688,19 @@ PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<c
     std::vector<cv::Point3f> points;
     std::vector<cv::Point2f> pixels;
     correspondences(picked, keypoints, points, pixels);
+    // No more iterations than finding the smallest usable seed (cluster_seed_inliers of these
+    // pairs, the lowest inlier share a seed can have) at the RANSAC confidence needs: a small
+    // cluster (most chance bins of a frame with nothing to match hold 12-26 pairs) is done sooner.
+    const double share = static_cast<double>(options_.cluster_seed_inliers) / static_cast<double>(picked.size());
+    const double all_inliers = std::pow(share, 4);  // AP3P / P3P draw 4 points, EPnP more: a lower bound
+    const int needed = all_inliers >= 1 ? 1
+                       : static_cast<int>(std::ceil(std::log(1 - options_.ransac_confidence) / std::log(1 - all_inliers)));
+    const int iterations = std::max(1, std::min(options_.cluster_ransac_iterations, needed));
     cv::Mat rvec, tvec, inliers;
     bool found = false;
     try {
       found = cv::solvePnPRansac(points, pixels, K_of(map.camera), map.camera.distortion_mat(), rvec, tvec, false,
-                                 options_.cluster_ransac_iterations, static_cast<float>(options_.ransac_threshold_px),
+                                 iterations, static_cast<float>(options_.ransac_threshold_px),
                                  options_.ransac_confidence, inliers, solver_flag(options_.solver));
     } catch (const cv::Exception&) {
       found = false;

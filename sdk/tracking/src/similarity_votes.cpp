@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
-#include <unordered_set>
 
 namespace gridlight::detail {
 
@@ -33,7 +31,10 @@ std::vector<std::vector<int>> similarity_clusters(const std::vector<cv::KeyPoint
   const int turn_bins = std::max(1, static_cast<int>(std::lround(360.0 / bins.turn_deg)));
   const double turn_width = 360.0 / turn_bins;
   const double log_width = std::log(bins.scale_factor);
-  std::unordered_map<std::uint64_t, std::vector<int>> votes;
+  // (bin, pair) entries, sorted by bin then pair: a flat sort is far cheaper than a map of lists
+  // for the 16 x 2,000 votes of a frame.
+  std::vector<std::pair<std::uint64_t, int>> votes;
+  votes.reserve(16 * pairs.size());
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const cv::KeyPoint& r = reference[pairs[k].first];
     const cv::KeyPoint& f = frame[pairs[k].second];
@@ -58,33 +59,42 @@ std::vector<std::vector<int>> similarity_clusters(const std::vector<cv::KeyPoint
     for (int corner = 0; corner < 16; ++corner) {
       int turn_bin = lo[0] + (corner & 1);
       turn_bin = ((turn_bin % turn_bins) + turn_bins) % turn_bins;
-      votes[bin_key(turn_bin, lo[1] + (corner >> 1 & 1), lo[2] + (corner >> 2 & 1), lo[3] + (corner >> 3 & 1))]
-          .push_back(static_cast<int>(k));
+      votes.emplace_back(bin_key(turn_bin, lo[1] + (corner >> 1 & 1), lo[2] + (corner >> 2 & 1), lo[3] + (corner >> 3 & 1)),
+                         static_cast<int>(k));
     }
   }
-  struct Ranked {
-    int members;
+  std::sort(votes.begin(), votes.end());
+  // Each bin's run of entries; its size is the number of distinct frame keypoints among its pairs.
+  struct Bin {
+    int distinct;
     std::uint64_t key;
+    std::size_t begin, end;
   };
-  std::vector<Ranked> ranked;
-  for (const auto& [key, members] : votes) {
-    std::unordered_set<int> distinct;
-    for (int k : members) distinct.insert(pairs[k].second);
-    if (static_cast<int>(distinct.size()) >= min_members) ranked.push_back({static_cast<int>(distinct.size()), key});
+  std::vector<Bin> ranked;
+  std::vector<int> frames;
+  for (std::size_t begin = 0; begin < votes.size();) {
+    std::size_t end = begin;
+    frames.clear();
+    for (; end < votes.size() && votes[end].first == votes[begin].first; ++end) frames.push_back(pairs[votes[end].second].second);
+    std::sort(frames.begin(), frames.end());
+    const int distinct = static_cast<int>(std::unique(frames.begin(), frames.end()) - frames.begin());
+    if (distinct >= min_members) ranked.push_back({distinct, votes[begin].first, begin, end});
+    begin = end;
   }
-  // Ties by key, so that the order does not depend on the hash map's.
+  // Ties by key, so that the order does not depend on the input's.
   std::sort(ranked.begin(), ranked.end(),
-            [](const Ranked& a, const Ranked& b) { return a.members != b.members ? a.members > b.members : a.key < b.key; });
+            [](const Bin& a, const Bin& b) { return a.distinct != b.distinct ? a.distinct > b.distinct : a.key < b.key; });
   // Each pair votes into 16 neighbouring bins, so the runners-up of a peak are mostly the peak
   // again: a bin most of whose pairs an earlier cluster holds is skipped.
   std::vector<std::vector<int>> out;
-  std::unordered_set<int> taken;
+  std::vector<char> taken(pairs.size(), 0);
   for (std::size_t i = 0; i < ranked.size() && static_cast<int>(out.size()) < max_clusters; ++i) {
-    const std::vector<int>& members = votes[ranked[i].key];
-    const auto repeated = std::count_if(members.begin(), members.end(), [&](int k) { return taken.count(k) > 0; });
+    std::vector<int> members;
+    for (std::size_t e = ranked[i].begin; e < ranked[i].end; ++e) members.push_back(votes[e].second);
+    const auto repeated = std::count_if(members.begin(), members.end(), [&](int k) { return taken[k] != 0; });
     if (2 * repeated > static_cast<long>(members.size())) continue;
-    taken.insert(members.begin(), members.end());
-    out.push_back(members);
+    for (int k : members) taken[k] = 1;
+    out.push_back(std::move(members));
   }
   return out;
 }
