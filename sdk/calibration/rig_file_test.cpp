@@ -181,6 +181,9 @@ TEST_F(RigFileTest, EachBadFileGivesAnErrorNamingFileKeyAndProblem) {
       {"negative-focal.yml", gridlight_rig_text("", "[1,0,0,0,1,0,0,0,1]", "1", "-5"), "camera.fx"},
       {"not-rotation.yml", gridlight_rig_text("", "[1,0,0,0,2,0,0,0,1]"), "not a rotation"},
       {"version.yml", gridlight_rig_text("", "[1,0,0,0,1,0,0,0,1]", "7"), "unknown format version 7"},
+      // Past int's range: the message shows it as written (a cast to int there was undefined).
+      {"huge-version.yml", gridlight_rig_text("", "[1,0,0,0,1,0,0,0,1]", "777777777777.777777"),
+       "unknown format version 7.77778e+11"},
       {"unknown.yml", "%YAML:1.0\n---\nfoo: 1\n", "unrecognised rig format"},
       {"wrong-format.yml", "%YAML:1.0\n---\nformat: something-else\n", "'format'"},
   };

@@ -257,7 +257,9 @@ LoadedRig read_gridlight(const Reader& r, const RigLoadOptions& options) {
   const cv::FileNode root = r.root();
   const double version = r.number(root, "version", "version");
   if (version != kGridlightRigFormatVersion) {
-    r.fail("version", "unknown format version " + std::to_string(static_cast<int>(version)) +
+    // As written (%g), not cast to int: a version out of int's range made the cast undefined
+    // (found by rig_file_fuzzer: "version": 777777777777.777777).
+    r.fail("version", "unknown format version " + cv::format("%g", version) +
                           " (this build reads version " + std::to_string(kGridlightRigFormatVersion) + ")");
   }
   LoadedRig out;
