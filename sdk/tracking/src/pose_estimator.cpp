@@ -763,6 +763,16 @@ PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<c
     std::nth_element(seed_distance.begin(), seed_distance.begin() + seed_distance.size() / 2, seed_distance.end());
     const float cap = static_cast<float>(options_.guided_distance_factor) * seed_distance[seed_distance.size() / 2];
     WeakSeedPose grown = weak_seed_pose(keypoints, descriptors, seed, seed_points, seed_pixels, cap);
+    // A seed of min_inliers stands as a pose of its own when it does not grow, as a ratio-test
+    // RANSAC pose of that many would (rig-a: a true seed of 28 inliers found 25 guided matches,
+    // under the 30 growth needs, and an alias was posed in its place).
+    if (!grown.kept && static_cast<int>(seed.inliers.size()) >= options_.min_inliers) {
+      grown.kept = true;
+      grown.pose = seed;
+      grown.matches = picked;
+      grown.points = points;
+      grown.pixels = pixels;
+    }
     if (!grown.kept) continue;
     const int support = static_cast<int>(candidate_support(keypoints, candidates, grown.pose.cam_from_world).size());
     seeds.push_back({support, grown.pose.cam_from_world});

@@ -155,6 +155,30 @@ TEST(ClusterSeed, PosesARepetitivePatternNoOtherStepCanStart) {
   EXPECT_LT(cv::norm(with.cam_from_world->inverse().t - truth.inverse().t), 0.005 * kDepthMm);
 }
 
+TEST(ClusterSeed, ASeedOfMinInliersIsAPoseWhereGuidedGrowthCannotReachItsCount) {
+  // The camera, 0.55 m from the pattern, slid sideways until only a corner of it, under 30
+  // points, is in view:
+  // fewer guided matches than the 30 a grown seed needs, so the cluster's own RANSAC seed (at
+  // least min_inliers) has to stand on its own.
+  const SurfaceMap map = make_map();
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  RigidTransform truth = truth_pose();
+  for (double shift = 0; shift < 2000; shift += 10) {
+    truth = RigidTransform::from_rodrigues({0.04, -0.05, kRollDeg * kPi / 180.0}, {20.0 - shift, -10.0 - 0.5 * shift, -450.0});
+    make_frame(map, truth, kRollDeg, keypoints, descriptors);
+    if (keypoints.size() < 28) break;
+  }
+  ASSERT_GE(keypoints.size(), 20u);
+  ASSERT_LT(keypoints.size(), 28u);
+  const PoseEstimate est = PoseEstimator(map, cv::NORM_L2).estimate(keypoints, descriptors);
+  ASSERT_TRUE(est.cam_from_world.has_value()) << to_string(est.reason) << ", " << keypoints.size() << " keypoints";
+  EXPECT_TRUE(est.cluster_seed_kept);
+  EXPECT_GE(est.inliers, PoseEstimatorOptions{}.min_inliers);
+  EXPECT_LT(est.inliers, PoseEstimatorOptions{}.weak_min_inliers);
+  EXPECT_LT(angle_deg(*est.cam_from_world, truth), 0.5);
+}
+
 TEST(ClusterSeed, NoiseKeypointsGetNoPose) {
   const SurfaceMap map = make_map();
   cv::RNG rng(23);
