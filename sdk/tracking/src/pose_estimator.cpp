@@ -157,6 +157,67 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
   return out;
 }
 
+namespace {
+
+// The RANSAC inliers solved again by SQPnP and refined on all the pairs: cv::solvePnPRansac
+// finishes its P3P/AP3P winner with EPnP on the inliers, which on a planar handful can land far
+// off. Nothing when SQPnP fails.
+std::optional<RefinedPose> resolve_by_sqpnp(const std::vector<cv::Point3f>& points,
+                                            const std::vector<cv::Point2f>& pixels, const cv::Mat& ransac_inliers,
+                                            const CameraIntrinsics& camera, double threshold_px, int lm_iterations) {
+  std::vector<cv::Point3f> r_points;
+  std::vector<cv::Point2f> r_pixels;
+  for (int k = 0; k < ransac_inliers.rows; ++k) {
+    r_points.push_back(points[ransac_inliers.at<int>(k)]);
+    r_pixels.push_back(pixels[ransac_inliers.at<int>(k)]);
+  }
+  cv::Mat r, t;
+  bool solved = false;
+  try {
+    solved = cv::solvePnP(r_points, r_pixels, cv::Mat(camera.K(), true), camera.distortion_mat(), r, t, false,
+                          cv::SOLVEPNP_SQPNP) &&
+             cv::checkRange(r) && cv::checkRange(t);
+  } catch (const cv::Exception&) {
+    solved = false;
+  }
+  if (!solved) return std::nullopt;
+  return refine_pose(points, pixels, camera, RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t)), threshold_px,
+                     lm_iterations);
+}
+
+// A seed's inlier pairs, whether they spread over `side` pixels in both image directions, and
+// the descriptor cap of guided matching from it (`factor` x their median distance).
+struct SeedPairs {
+  std::vector<cv::Point3f> points;
+  std::vector<cv::Point2f> pixels;
+  bool spread = false;
+  float max_distance = 0;
+};
+
+template <class MatchT>
+SeedPairs seed_pairs(const RefinedPose& seed, const std::vector<cv::Point3f>& points,
+                     const std::vector<cv::Point2f>& pixels, const std::vector<MatchT>& matches, double side,
+                     double factor) {
+  SeedPairs out;
+  std::vector<float> distance;
+  float min_x = 1e30f, min_y = 1e30f, max_x = -1e30f, max_y = -1e30f;
+  for (int i : seed.inliers) {
+    out.points.push_back(points[i]);
+    out.pixels.push_back(pixels[i]);
+    distance.push_back(matches[i].distance);
+    min_x = std::min(min_x, pixels[i].x), max_x = std::max(max_x, pixels[i].x);
+    min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
+  }
+  out.spread = !distance.empty() && max_x - min_x >= side && max_y - min_y >= side;
+  if (!distance.empty()) {
+    std::nth_element(distance.begin(), distance.begin() + distance.size() / 2, distance.end());
+    out.max_distance = static_cast<float>(factor) * distance[distance.size() / 2];
+  }
+  return out;
+}
+
+}  // namespace
+
 double median_depth(const RigidTransform& cam_from_world, const std::vector<cv::Point3f>& points_in_world) {
   std::vector<double> depth;
   depth.reserve(points_in_world.size());
@@ -715,27 +776,9 @@ PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<c
     // (32 RANSAC inliers, 9 left after LM, on a rig-a warp): those inliers are solved again by
     // SQPnP, and that pose is the seed when LM keeps more of them from it.
     if (seed.inliers.size() < static_cast<std::size_t>(inliers.rows)) {
-      std::vector<cv::Point3f> r_points;
-      std::vector<cv::Point2f> r_pixels;
-      for (int k = 0; k < inliers.rows; ++k) {
-        r_points.push_back(points[inliers.at<int>(k)]);
-        r_pixels.push_back(pixels[inliers.at<int>(k)]);
-      }
-      cv::Mat r, t;
-      bool solved = false;
-      try {
-        solved = cv::solvePnP(r_points, r_pixels, K_of(map.camera), map.camera.distortion_mat(), r, t, false,
-                              cv::SOLVEPNP_SQPNP) &&
-                 cv::checkRange(r) && cv::checkRange(t);
-      } catch (const cv::Exception&) {
-        solved = false;
-      }
-      if (solved) {
-        RefinedPose again = refine_pose(points, pixels, map.camera,
-                                        RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t)),
-                                        options_.ransac_threshold_px, options_.lm_iterations);
-        if (again.inliers.size() > seed.inliers.size()) seed = std::move(again);
-      }
+      std::optional<RefinedPose> again = resolve_by_sqpnp(points, pixels, inliers, map.camera,
+                                                          options_.ransac_threshold_px, options_.lm_iterations);
+      if (again && again->inliers.size() > seed.inliers.size()) seed = std::move(*again);
     }
     // A seed LM keeps (almost) whole. Every such seed is a pose the frame's candidates argue for.
     if (static_cast<int>(seed.inliers.size()) < options_.cluster_seed_inliers ||
@@ -748,21 +791,10 @@ PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<c
     // map point among their few nearest descriptors (candidate support).
     seeds.push_back({static_cast<int>(candidate_support(keypoints, candidates, seed.cam_from_world).size()),
                      seed.cam_from_world});
-    std::vector<cv::Point3f> seed_points;
-    std::vector<cv::Point2f> seed_pixels;
-    std::vector<float> seed_distance;
-    float min_x = 1e30f, min_y = 1e30f, max_x = -1e30f, max_y = -1e30f;
-    for (int i : seed.inliers) {
-      seed_points.push_back(points[i]);
-      seed_pixels.push_back(pixels[i]);
-      seed_distance.push_back(picked[i].distance);
-      min_x = std::min(min_x, pixels[i].x), max_x = std::max(max_x, pixels[i].x);
-      min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
-    }
-    if (max_x - min_x < side || max_y - min_y < side) continue;
-    std::nth_element(seed_distance.begin(), seed_distance.begin() + seed_distance.size() / 2, seed_distance.end());
-    const float cap = static_cast<float>(options_.guided_distance_factor) * seed_distance[seed_distance.size() / 2];
-    WeakSeedPose grown = weak_seed_pose(keypoints, descriptors, seed, seed_points, seed_pixels, cap);
+    const SeedPairs pairs_of_seed = seed_pairs(seed, points, pixels, picked, side, options_.guided_distance_factor);
+    if (!pairs_of_seed.spread) continue;
+    WeakSeedPose grown = weak_seed_pose(keypoints, descriptors, seed, pairs_of_seed.points, pairs_of_seed.pixels,
+                                        pairs_of_seed.max_distance);
     // A seed of min_inliers stands as a pose of its own when it does not grow, as a ratio-test
     // RANSAC pose of that many would (rig-a: a true seed of 28 inliers found 25 guided matches,
     // under the 30 growth needs, and an alias was posed in its place).
@@ -1150,47 +1182,20 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     // after LM, on the rig-a warps). A seed that still loses inliers is no seed.
     RefinedPose seed = refined;
     if (options_.weak_seed_resolve && seed.inliers.size() < static_cast<std::size_t>(inliers.rows)) {
-      std::vector<cv::Point3f> r_points;
-      std::vector<cv::Point2f> r_pixels;
-      for (int k = 0; k < inliers.rows; ++k) {
-        r_points.push_back(points[inliers.at<int>(k)]);
-        r_pixels.push_back(pixels[inliers.at<int>(k)]);
-      }
-      cv::Mat r, t;
-      bool solved = false;
-      try {
-        solved = cv::solvePnP(r_points, r_pixels, K_of(map_->camera), map_->camera.distortion_mat(), r, t, false,
-                              cv::SOLVEPNP_SQPNP) &&
-                 cv::checkRange(r) && cv::checkRange(t);
-      } catch (const cv::Exception&) {
-        solved = false;
-      }
-      if (solved) {
-        seed = refine_pose(points, pixels, map_->camera, RigidTransform::from_rodrigues(cv::Vec3d(r), cv::Vec3d(t)),
-                           options_.ransac_threshold_px, options_.lm_iterations);
-      }
-    }
-    std::vector<cv::Point3f> seed_points;
-    std::vector<cv::Point2f> seed_pixels;
-    std::vector<float> seed_distance;
-    float min_x = 1e30f, min_y = 1e30f, max_x = -1e30f, max_y = -1e30f;
-    for (int i : seed.inliers) {
-      seed_points.push_back(points[i]);
-      seed_pixels.push_back(pixels[i]);
-      seed_distance.push_back(matches[i].distance);
-      min_x = std::min(min_x, pixels[i].x), max_x = std::max(max_x, pixels[i].x);
-      min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
+      std::optional<RefinedPose> again = resolve_by_sqpnp(points, pixels, inliers, map_->camera,
+                                                          options_.ransac_threshold_px, options_.lm_iterations);
+      if (again) seed = std::move(*again);
     }
     const bool seed_holds_together = seed.inliers.size() >= static_cast<std::size_t>(inliers.rows);
     const double side =
         options_.weak_seed_spread_fraction * std::min(map_->camera.image_size.width, map_->camera.image_size.height);
-    if (seed_holds_together && max_x - min_x >= side && max_y - min_y >= side) {
+    const SeedPairs pairs_of_seed = seed_pairs(seed, points, pixels, matches, side, options_.guided_distance_factor);
+    if (seed_holds_together && pairs_of_seed.spread) {
       est.weak_seed_tried = true;
       est.weak_seed_inliers = static_cast<int>(seed.inliers.size());
       if (trace) trace->weak_seed = seed.cam_from_world;
-      std::nth_element(seed_distance.begin(), seed_distance.begin() + seed_distance.size() / 2, seed_distance.end());
-      const float cap = static_cast<float>(options_.guided_distance_factor) * seed_distance[seed_distance.size() / 2];
-      WeakSeedPose weak = weak_seed_pose(keypoints, descriptors, seed, seed_points, seed_pixels, cap);
+      WeakSeedPose weak = weak_seed_pose(keypoints, descriptors, seed, pairs_of_seed.points, pairs_of_seed.pixels,
+                                         pairs_of_seed.max_distance);
       est.weak_guided_matches = weak.guided;
       if (weak.kept) {
         refined = std::move(weak.pose);
