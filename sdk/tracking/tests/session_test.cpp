@@ -49,6 +49,17 @@ TEST(Session, ScanWithoutAPatternIsAnInvalidState) {
   EXPECT_THROW(s.scan(reference().image, reference().image), InvalidState);
 }
 
+// Board-to-camera pose of rig-a view `view` (1-based) from calibration.yml's camRvecs/camTvecs.
+RigidTransform rig_a_board_to_cam(const std::string& dir, int view) {
+  cv::FileStorage fs(dir + "calibration.yml", cv::FileStorage::READ);
+  cv::Mat r, t;
+  fs["camRvecs"][view - 1] >> r;
+  fs["camTvecs"][view - 1] >> t;
+  r.convertTo(r, CV_64F);
+  t.convertTo(t, CV_64F);
+  return RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3)));
+}
+
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
 // frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
 // the identity. (The synthetic sequences anchor theirs on the Scanner's scan of the head scene.)
@@ -80,15 +91,7 @@ TEST(Session, RefusesTheCheckerboardsQuarterTurnAlias) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
-  cv::FileStorage fs(dir + "calibration.yml", cv::FileStorage::READ);
-  auto board_to_cam = [&](int view) {
-    cv::Mat r, t;
-    fs["camRvecs"][view - 1] >> r;
-    fs["camTvecs"][view - 1] >> t;
-    r.convertTo(r, CV_64F);
-    t.convertTo(t, CV_64F);
-    return RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3)));
-  };
+  auto board_to_cam = [&](int view) { return rig_a_board_to_cam(dir, view); };
   auto track_pair = [&](int a, int b, double rival_sigmas) {
     SessionOptions o;
     o.tracker.independent = true;
@@ -122,15 +125,7 @@ TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
-  cv::FileStorage fs(dir + "calibration.yml", cv::FileStorage::READ);
-  auto board_to_cam = [&](int view) {
-    cv::Mat r, t;
-    fs["camRvecs"][view - 1] >> r;
-    fs["camTvecs"][view - 1] >> t;
-    r.convertTo(r, CV_64F);
-    t.convertTo(t, CV_64F);
-    return RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3)));
-  };
+  auto board_to_cam = [&](int view) { return rig_a_board_to_cam(dir, view); };
   auto session = [&](int a, const PoseEstimatorOptions& pose) {
     SessionOptions o;
     o.tracker.independent = true;
