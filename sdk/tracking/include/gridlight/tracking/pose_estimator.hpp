@@ -173,9 +173,12 @@ struct PoseEstimatorOptions {
   // Step 2d, a seed from clustered candidates: the candidate_k nearest map points of every frame
   // keypoint vote in bins of cluster_turn_bin_deg, a size ratio of cluster_scale_bin and
   // cluster_position_bin_fraction of the image's longer side (where the similarity puts the
-  // reference image's centre); the cluster_peaks fullest distinct bins, in turn, get
-  // cluster_ransac_iterations of RANSAC, and a seed of cluster_seed_inliers inliers that LM keeps
-  // and that spreads like a weak seed is grown by step 2c's guided matching. Needs candidate_k >= 1.
+  // reference image's centre); the cluster_peaks fullest distinct bins, in turn, get RANSAC (at
+  // most cluster_ransac_iterations, fewer where finding a seed of cluster_seed_inliers among the
+  // bin's pairs at ransac_confidence needs fewer), and a seed of cluster_seed_inliers inliers that
+  // LM keeps (min_refined_fraction) and that spreads like a weak seed is grown by step 2c's guided
+  // matching; a seed of min_inliers that does not grow is a pose of its own. Costs a frame with
+  // nothing to match ~2x its detection (BM_LostFrames). Needs candidate_k >= 1.
   bool cluster_seed = true;
   double cluster_turn_bin_deg = 30.0;
   double cluster_scale_bin = 2.0;
