@@ -19,6 +19,12 @@
 //                 --guided-rounds N  guided_rounds (1: the single guided pass of before);
 //                 --weak-resolve 0|1  weak_seed_resolve (seeds re-solved by SQPnP);
 //                 --weak-rounds N  weak_rounds.
+//   --cluster 0|1  PoseEstimatorOptions::cluster_seed (seeds from clustered candidates, step 2d);
+//                 --cluster-peaks N, --cluster-iterations N, --cluster-inliers N, --cluster-turn DEG,
+//                 --cluster-scale F, --cluster-position F, --cluster-support F, --cluster-explained F,
+//                 --cluster-rival Z its cluster_peaks, cluster_ransac_iterations, cluster_seed_inliers,
+//                 cluster_turn_bin_deg, cluster_scale_bin, cluster_position_bin_fraction,
+//                 cluster_support_ratio, cluster_min_explained_fraction, cluster_rival_sigmas.
 //   --lm-iterations N  PoseEstimatorOptions::lm_iterations (20: OpenCV's default, the previous pipeline).
 //   The previous pipeline as a whole: --weak-seed 0 --guided-rounds 1 --lm-iterations 20.
 //   --ext-gap G   the map's plane extension gap in node spacings (0: off; SurfaceMapOptions).
@@ -69,7 +75,8 @@ int g_weak_seed = -1, g_weak_seed_inliers = -1, g_weak_min_inliers = -1, g_guide
 double g_weak_max_px = -1, g_weak_kept = -1;
 int g_weak_resolve = -1, g_lm_iterations = -1, g_weak_rounds = -1;
 int g_cluster = -1, g_cluster_peaks = -1, g_cluster_iterations = -1, g_cluster_inliers = -1;
-double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1;
+double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1, g_cluster_support = -1, g_cluster_explained = -1,
+       g_cluster_rival = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
 
@@ -108,6 +115,9 @@ SessionOptions eval_options() {
   if (g_cluster_turn > 0) o.tracker.pose.cluster_turn_bin_deg = g_cluster_turn;
   if (g_cluster_scale > 0) o.tracker.pose.cluster_scale_bin = g_cluster_scale;
   if (g_cluster_position > 0) o.tracker.pose.cluster_position_bin_fraction = g_cluster_position;
+  if (g_cluster_support > 0) o.tracker.pose.cluster_support_ratio = g_cluster_support;
+  if (g_cluster_explained >= 0) o.tracker.pose.cluster_min_explained_fraction = g_cluster_explained;
+  if (g_cluster_rival >= 0) o.tracker.pose.cluster_rival_sigmas = g_cluster_rival;
   if (g_one_thread) o.map_features.threads = o.frame_features.threads = 1;
   return o;
 }
@@ -669,6 +679,9 @@ int main(int argc, char** argv) {
     else if (a == "--cluster-turn") g_cluster_turn = std::atof(v.c_str());
     else if (a == "--cluster-scale") g_cluster_scale = std::atof(v.c_str());
     else if (a == "--cluster-position") g_cluster_position = std::atof(v.c_str());
+    else if (a == "--cluster-support") g_cluster_support = std::atof(v.c_str());
+    else if (a == "--cluster-explained") g_cluster_explained = std::atof(v.c_str());
+    else if (a == "--cluster-rival") g_cluster_rival = std::atof(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {
