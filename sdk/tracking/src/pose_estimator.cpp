@@ -174,7 +174,7 @@ std::optional<RefinedPose> resolve_by_sqpnp(const std::vector<cv::Point3f>& poin
   cv::Mat r, t;
   bool solved = false;
   try {
-    solved = cv::solvePnP(r_points, r_pixels, cv::Mat(camera.K(), true), camera.distortion_mat(), r, t, false,
+    solved = cv::solvePnP(r_points, r_pixels, K_of(camera), camera.distortion_mat(), r, t, false,
                           cv::SOLVEPNP_SQPNP) &&
              cv::checkRange(r) && cv::checkRange(t);
   } catch (const cv::Exception&) {
@@ -735,13 +735,12 @@ PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<c
     std::sort(order.begin(), order.end(), [&](int a, int b) {
       return candidates[a].distance != candidates[b].distance ? candidates[a].distance < candidates[b].distance : a < b;
     });
-    order.erase(std::unique(order.begin(), order.end()), order.end());
-    std::unordered_map<int, bool> frame_used, map_used;
+    std::vector<char> frame_used(keypoints.size(), 0), map_used(map.points.size(), 0);
     std::vector<Match> picked;
     for (int k : order) {
       const Match& c = candidates[k];
       if (frame_used[c.frame] || map_used[c.map]) continue;
-      frame_used[c.frame] = map_used[c.map] = true;
+      frame_used[c.frame] = map_used[c.map] = 1;
       picked.push_back(c);
     }
     if (static_cast<int>(picked.size()) < options_.cluster_seed_inliers) continue;
