@@ -344,6 +344,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     np.three_arm_max_epipolar_px = options.require_four_arms ? options.three_arm_max_epipolar_px : options.max_epipolar_px;
     np.max_spacing_ratio = options.max_spacing_ratio;
     np.arbitrate_disagreement = options.propagation_arbitration;
+    np.resolve_conflicts = options.propagation_conflicts;
     // The labels one stripe off must be clearly off the line, whatever limit the caller chose.
     np.min_alternative_px = 2.0 * options.max_epipolar_px;
     const std::vector<detail::PropagatedLabel> added =

@@ -125,15 +125,34 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
       const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
       const int mismatches = (vl >= 0 && vl != expected_cols[col]) + (hl >= 0 && hl != expected_rows[row]);
       if (!between && (mismatches > 1 || (mismatches == 1 && best_votes < 2 && !crossings[k].four_arms))) continue;
-      proposals.push_back({k, col, row, best_votes, d});
+      proposals.push_back({k, col, row, best_votes, d, mismatches});
     }
     if (proposals.empty()) break;
-    // Two crossings proposing one label in the same round: neither is trusted.
-    std::map<std::pair<int, int>, int> claims;
-    for (const PropagatedLabel& p : proposals) ++claims[{p.col, p.row}];
+    // Two crossings proposing one label in the same round. A projector node on an occluding
+    // edge lights both surfaces, a piece of its crossing on each, both on the node's epipolar
+    // line with neighbours that agree (the default scene's node (31,5) on the bunny's rim and on
+    // the backdrop 150 px away): either piece is the node, and dropping both lost it. So the
+    // better supported proposal takes the label; a tie only between well-supported proposals
+    // whose colours agree, by the epipolar line; anything else stays unlabelled.
+    std::map<std::pair<int, int>, std::vector<int>> claims;
+    for (int i = 0; i < static_cast<int>(proposals.size()); ++i)
+      claims[{proposals[i].col, proposals[i].row}].push_back(i);
+    auto wins = [&](int i) {
+      const PropagatedLabel& p = proposals[i];
+      for (int j : claims[{p.col, p.row}]) {
+        if (j == i) continue;
+        const PropagatedLabel& q = proposals[j];
+        if (!params.resolve_conflicts || q.support > p.support) return false;
+        if (q.support < p.support) continue;
+        if (p.support < 2 || p.colour_mismatches > 0 || q.colour_mismatches > 0) return false;
+        if (!(p.epipolar_px < q.epipolar_px)) return false;
+      }
+      return true;
+    };
     int accepted = 0;
-    for (const PropagatedLabel& p : proposals) {
-      if (claims[{p.col, p.row}] > 1) continue;
+    for (int i = 0; i < static_cast<int>(proposals.size()); ++i) {
+      const PropagatedLabel& p = proposals[i];
+      if (!wins(i)) continue;
       label_col[p.crossing] = p.col;
       label_row[p.crossing] = p.row;
       holder[{p.col, p.row}] = p.crossing;

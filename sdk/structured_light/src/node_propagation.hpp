@@ -23,6 +23,10 @@ struct NodePropagationParams {
   // Two neighbours against one: the two win when the one's label lies off the epipolar line
   // (beyond min_alternative_px); otherwise disagreeing neighbours propose nothing.
   bool arbitrate_disagreement = true;
+  // Two crossings proposing one label in one round: the one with more agreeing neighbours takes
+  // it; on a tie, when each has two or more and neither stripe's colour contradicts it, the one
+  // nearer its epipolar line. Otherwise (and with this off) neither.
+  bool resolve_conflicts = true;
 };
 
 struct PropagatedLabel {
@@ -30,6 +34,7 @@ struct PropagatedLabel {
   int col = -1, row = -1;
   int support = 0;         // neighbours that proposed this label
   double epipolar_px = 0;  // of the label at the crossing
+  int colour_mismatches = 0;  // of the crossing's two stripes, read as another colour than the label's
 };
 
 // The set decoding labels whole stripes, so a crossing whose stripe got no index, or an index

@@ -79,8 +79,8 @@ StageEffect default_scene_without(void (*turn_off)(GridDecoderOptions&), const c
 // decoding it jointly through its crossings' epipolar lines recovers it without a wrong label.
 TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
   const StageEffect e = default_scene_without([](GridDecoderOptions& o) { o.island_decoding = false; }, "islands");
-  // Measured: 315 -> 322 found of 338 (GCC Release; 324 with the propagation's arbitration), the
-  // same wrong labels.
+  // Measured: 315 -> 322 found of 338 (GCC Release; 316 -> 325 with the propagation's arbitration
+  // and conflict rule), the same wrong labels.
   EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 5);
   EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
 }
@@ -91,8 +91,20 @@ TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
 TEST(SyntheticTest, PropagationArbitratesAnOutvotedNeighbourByTheEpipolarLine) {
   const StageEffect e =
       default_scene_without([](GridDecoderOptions& o) { o.propagation_arbitration = false; }, "arbitration");
-  // Measured: 322 -> 324 found of 338 (GCC Release), the same wrong labels.
+  // Measured: 322 -> 324 found of 338 (GCC Release; 323 -> 325 with the conflict rule), the same
+  // wrong labels.
   EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 2);
+  EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
+}
+
+// A projector node on an occluding edge lights both surfaces: the default scene's node (31,5)
+// shows on the bunny's rim and on the backdrop 150 px away, each piece with two neighbours that
+// agree and its stripes' colours. Both used to propose the label and neither was taken.
+TEST(SyntheticTest, PropagationGivesAContestedLabelToOneOfItsClaims) {
+  const StageEffect e =
+      default_scene_without([](GridDecoderOptions& o) { o.propagation_conflicts = false; }, "conflicts");
+  // Measured: 324 -> 325 found of 338 (GCC Release), the same wrong labels.
+  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 1);
   EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
 }
 
@@ -125,11 +137,11 @@ TEST(SyntheticTest, SweepScenesPooled) {
   std::printf("sweep 00-07: visible %d, visible found %d, decoded %d, correct %d; %d on the outermost pixels, %d wrong\n",
               visible, found, decoded, correct, on_border, wrong_on_border);
   ASSERT_GT(visible, 2000);
-  // Measured 2270 of 2336 (97.2%; 2262 before the ridge search reached the frame border, 2251
-  // before the island decoding and the border half pixel, 2241 before the linking, join and
-  // set-decoding changes) with GCC 12 Release; clang 14 ASan+UBSan renders the same scenes now
+  // Measured 2272 of 2336 (97.3%; 2270 before the propagation's conflict rule, 2262 before the
+  // ridge search reached the frame border, 2251 before the island decoding and the border half
+  // pixel, 2241 before the linking, join and set-decoding changes) with GCC 12 Release; clang 14 ASan+UBSan renders the same scenes now
   // that the sweep draws its random numbers in a fixed order (they rendered other scenes before).
-  // The bar itself (97%; all 20 scenes: 97.4%).
+  // The bar itself (97%; all 20 scenes: 97.5%).
   EXPECT_GE(found, 0.97 * visible);
   EXPECT_GE(correct, 0.995 * decoded);
   EXPECT_GE(on_border, 25);  // measured 33 (12 before the ridge search reached the border)
@@ -158,12 +170,13 @@ TEST(SyntheticTest, TexturedHeadScene) {
   std::printf("textured head: visible %d, decoded %d (%d on the head), correct %d, visible found %d, median 3D error %.3f mm\n",
               s.visible, s.decoded, on_head, s.correct, s.visible_decoded, s.median_error_mm);
   ASSERT_GT(s.visible, 250);
-  // Measured: 245 decoded, 245 correct, 243 of 284 visible found (85.6%), 70 on the head itself
+  // Measured: 252 decoded, 252 correct, 248 of 284 visible found (87.3%), 73 on the head itself;
+  // earlier 245 decoded, 245 correct, 243 found (85.6%), 70 on the head
   // (231 decoded, 229 found, 66 on the head before this round's linking and join changes).
   EXPECT_GE(s.decoded, 238);
   EXPECT_GE(on_head, 65);
   EXPECT_GE(s.correct, 0.995 * s.decoded);
-  EXPECT_GE(s.visible_decoded, 0.845 * s.visible);  // measured 86.6%
+  EXPECT_GE(s.visible_decoded, 0.845 * s.visible);  // measured 87.3%
   EXPECT_LE(s.median_error_mm, 0.5);
 }
 

@@ -96,6 +96,11 @@ struct GridDecoderOptions {
   // label lies clearly off the epipolar line (at an occlusion edge the neighbour on the other
   // surface proposes that surface's label).
   bool propagation_arbitration = true;
+  // With node_propagation: of two crossings proposing one label, the one more of whose
+  // neighbours agree takes it, or on a tie between two well-supported ones whose colours agree,
+  // the one nearer its epipolar line (a node on an occluding edge lights both surfaces, and
+  // either piece is the node). Off: neither is labelled.
+  bool propagation_conflicts = true;
   // Keep only crossings where both stripes continue on both sides (two samples each within
   // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
   // a three-armed "crossing" of two unrelated stripes; its label would be wrong.
