@@ -24,10 +24,14 @@ static_assert(offsetof(gridlight_session_options, smooth_pose) == 24 &&
               "version 1 (0.1.0) of gridlight_session_options is 24 bytes; 0.2.0 added smooth_pose, 0.3.0 grow_map");
 static_assert(sizeof(gridlight_scan_options) == 24, "version 1 of gridlight_scan_options is 24 bytes");
 static_assert(sizeof(gridlight_scan_info) == 40, "version 1 of gridlight_scan_info is 40 bytes");
-static_assert(sizeof(gridlight_frame_result) == 152 && offsetof(gridlight_frame_result, cam_from_world) == 40,
-              "version 1 of gridlight_frame_result is 152 bytes");
+static_assert(offsetof(gridlight_frame_result, cam_from_world) == 40 && offsetof(gridlight_frame_result, pose_source) == 152 &&
+                  sizeof(gridlight_frame_result) == 192,
+              "version 1 (0.1.0-0.3.0) of gridlight_frame_result is 152 bytes; 0.4.0 appended pose_source .. position_sigma_percent");
 
 namespace {
+
+// The first released size: older callers get the fields that fit.
+constexpr size_t kFrameResultV1Size = offsetof(gridlight_frame_result, pose_source);
 
 int32_t state_code(TrackingState s) {
   switch (s) {
@@ -188,8 +192,8 @@ GRIDLIGHT_API int32_t gridlight_session_track(gridlight_session* session, const 
   return capi::guarded("gridlight_session_track", [&] {
     checked(session);
     if (out_result == nullptr) throw InvalidArgument("out_result is NULL");
-    if (out_result->struct_size < sizeof(gridlight_frame_result)) {
-      return capi::write_output("gridlight_session_track", out_result, sizeof(gridlight_frame_result), gridlight_frame_result{});
+    if (out_result->struct_size < kFrameResultV1Size) {
+      return capi::write_output("gridlight_session_track", out_result, kFrameResultV1Size, gridlight_frame_result{});
     }
     const cv::Mat image = frame != nullptr && frame->pixel_format == GRIDLIGHT_PIXEL_GRAY8 ? capi::wrap_image(frame, "frame")
                                                                                           : capi::to_bgr(frame, "frame");
@@ -205,7 +209,22 @@ GRIDLIGHT_API int32_t gridlight_session_track(gridlight_session* session, const 
     if (r.cam_from_world) capi::pose_to_c(*r.cam_from_world, &out.cam_from_world);
     out.timestamp = frame->timestamp;
     out.milliseconds = r.timings.get("total");
-    return capi::write_output("gridlight_session_track", out_result, sizeof(gridlight_frame_result), out);
+    out.pose_source = r.source == PoseSource::kDetection ? GRIDLIGHT_POSE_SOURCE_DETECTION
+                      : r.source == PoseSource::kKlt     ? GRIDLIGHT_POSE_SOURCE_KLT
+                                                         : GRIDLIGHT_POSE_SOURCE_NONE;
+    out.seed = !r.has_pose() ? GRIDLIGHT_SEED_RATIO_TEST
+               : r.cluster_seed_kept ? GRIDLIGHT_SEED_CLUSTER
+               : r.weak_seed_kept    ? GRIDLIGHT_SEED_WEAK
+                                     : GRIDLIGHT_SEED_RATIO_TEST;
+    out.guided_matches = r.guided_matches;
+    out.clusters_tried = r.clusters_tried;
+    out.grown_points = r.grown_points;
+    out.map_points = session->session->working_map_points();
+    if (r.has_pose()) {
+      out.rotation_sigma_deg = r.sigma.rotation_deg;
+      out.position_sigma_percent = r.sigma.position_percent;
+    }
+    return capi::write_output("gridlight_session_track", out_result, kFrameResultV1Size, out);
   });
 }
 

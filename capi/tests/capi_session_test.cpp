@@ -118,8 +118,18 @@ TEST_F(CApiSession, ScansTracksAndExports) {
     gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
     ASSERT_EQ(gridlight_session_track(session_, &v, &r), GRIDLIGHT_OK) << last_error();
     EXPECT_DOUBLE_EQ(r.timestamp, 0.1 * i);
-    if (!r.has_pose) continue;
+    EXPECT_EQ(r.map_points, info.map_points);  // no map growth by default
+    EXPECT_EQ(r.grown_points, 0);
+    if (!r.has_pose) {
+      EXPECT_EQ(r.pose_source, GRIDLIGHT_POSE_SOURCE_NONE);
+      continue;
+    }
     ++posed;
+    EXPECT_NE(r.pose_source, GRIDLIGHT_POSE_SOURCE_NONE) << "frame " << i;
+    EXPECT_GE(r.seed, GRIDLIGHT_SEED_RATIO_TEST);
+    EXPECT_LE(r.seed, GRIDLIGHT_SEED_CLUSTER);
+    EXPECT_GT(r.rotation_sigma_deg, 0.0) << "frame " << i;
+    EXPECT_GT(r.position_sigma_percent, 0.0) << "frame " << i;
     cv::Matx33d R;
     for (int k = 0; k < 9; ++k) R.val[k] = r.cam_from_world.rotation[k];
     EXPECT_LT(rotation_angle_between(R, frames().poses[i].R) * 180 / CV_PI, 1.0) << "frame " << i;
@@ -156,6 +166,19 @@ TEST_F(CApiSession, BadFramesAndStructsAreRefused) {
   gridlight_frame_result tiny{};
   tiny.struct_size = 4;
   EXPECT_EQ(gridlight_session_track(session_, &ok, &tiny), GRIDLIGHT_ERROR_STRUCT_SIZE);
+  // A 0.1-0.3 caller's struct ends before pose_source: it is filled up to there, nothing beyond.
+  {
+    gridlight_frame_result old;
+    std::memset(&old, 0xAB, sizeof(old));
+    old.struct_size = static_cast<uint32_t>(offsetof(gridlight_frame_result, pose_source));
+    ASSERT_EQ(gridlight_session_track(session_, &ok, &old), GRIDLIGHT_OK) << last_error();
+    EXPECT_EQ(old.struct_size, offsetof(gridlight_frame_result, pose_source));
+    EXPECT_EQ(old.has_pose, 1);
+    const auto* tail = reinterpret_cast<const unsigned char*>(&old) + offsetof(gridlight_frame_result, pose_source);
+    for (size_t k = 0; k < sizeof(old) - offsetof(gridlight_frame_result, pose_source); ++k) {
+      ASSERT_EQ(tail[k], 0xAB) << "byte " << k << " past a 0.3 struct was written";
+    }
+  }
   // A grey frame of the right size is fine: tracked (or not) with a state and a reason.
   cv::Mat grey;
   cv::cvtColor(frames().reference, grey, cv::COLOR_BGR2GRAY);

@@ -19,7 +19,7 @@ std::string last_error() { return gridlight_last_error_message(); }
 
 TEST(CApiVersion, RuntimeMatchesHeader) {
   EXPECT_EQ(gridlight_runtime_version(), GRIDLIGHT_HEADER_VERSION);
-  EXPECT_STREQ(gridlight_runtime_version_string(), "0.3.0");
+  EXPECT_STREQ(gridlight_runtime_version_string(), "0.4.0");
 }
 
 TEST(CApiStatus, EveryCodeHasAFixedValueAndAString) {

@@ -63,7 +63,11 @@ class FrameResult(_Sized):
     _fields_ = [("struct_size", ctypes.c_uint32), ("state", ctypes.c_int32), ("reason", ctypes.c_int32),
                 ("has_pose", ctypes.c_int32), ("keypoints", ctypes.c_int32), ("matches", ctypes.c_int32),
                 ("inliers", ctypes.c_int32), ("reserved", ctypes.c_int32), ("rms_px", ctypes.c_double),
-                ("cam_from_world", Pose), ("timestamp", ctypes.c_double), ("milliseconds", ctypes.c_double)]
+                ("cam_from_world", Pose), ("timestamp", ctypes.c_double), ("milliseconds", ctypes.c_double),
+                # Added in 0.4 (the library fills what an older, smaller struct has room for).
+                ("pose_source", ctypes.c_int32), ("seed", ctypes.c_int32), ("guided_matches", ctypes.c_int32),
+                ("clusters_tried", ctypes.c_int32), ("grown_points", ctypes.c_int32), ("map_points", ctypes.c_int32),
+                ("rotation_sigma_deg", ctypes.c_double), ("position_sigma_percent", ctypes.c_double)]
 
 
 def _declare(name, restype, *argtypes):

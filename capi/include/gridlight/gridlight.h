@@ -41,7 +41,7 @@ extern "C" {
 /* ---- Versions --------------------------------------------------------------------------- */
 
 #define GRIDLIGHT_VERSION_MAJOR 0
-#define GRIDLIGHT_VERSION_MINOR 3
+#define GRIDLIGHT_VERSION_MINOR 4
 #define GRIDLIGHT_VERSION_PATCH 0
 /* major * 10000 + minor * 100 + patch, of the header the app was compiled with. */
 #define GRIDLIGHT_HEADER_VERSION \
@@ -261,8 +261,27 @@ typedef struct gridlight_frame_result {
   gridlight_pose cam_from_world;
   double timestamp;    /* the frame's */
   double milliseconds; /* the whole track call */
+  /* Added in 0.4 (a 0.1-0.3 struct, 152 bytes, gets the fields above): where the pose comes from
+   * and what the tracker did for it (docs/tracking.md). */
+  int32_t pose_source;        /* GRIDLIGHT_POSE_SOURCE_* */
+  int32_t seed;               /* detections: GRIDLIGHT_SEED_* the pose stands on */
+  int32_t guided_matches;     /* matches of the last guided round after a detected pose (0: none) */
+  int32_t clusters_tried;     /* seeds from clustered candidates tried (0: that step did not run) */
+  int32_t grown_points;       /* map points this frame added (grow_map; 0 unless it became a keyframe) */
+  int32_t map_points;         /* points frames are matched against: the scan's and those grown so far */
+  double rotation_sigma_deg;  /* predicted uncertainty of the pose (0 without one) */
+  double position_sigma_percent; /* of the camera-scene distance */
 } gridlight_frame_result;
-#define GRIDLIGHT_FRAME_RESULT_INIT {sizeof(gridlight_frame_result), 0, 0, 0, 0, 0, 0, 0, 0.0, {{0}, {0}}, 0.0, 0.0}
+#define GRIDLIGHT_FRAME_RESULT_INIT \
+  {sizeof(gridlight_frame_result), 0, 0, 0, 0, 0, 0, 0, 0.0, {{0}, {0}}, 0.0, 0.0, 0, 0, 0, 0, 0, 0, 0.0, 0.0}
+
+#define GRIDLIGHT_POSE_SOURCE_NONE 0
+#define GRIDLIGHT_POSE_SOURCE_DETECTION 1 /* SURF matched to the map */
+#define GRIDLIGHT_POSE_SOURCE_KLT 2       /* points followed from the previous frame */
+
+#define GRIDLIGHT_SEED_RATIO_TEST 0 /* RANSAC on the ratio-test matches (or no detected pose) */
+#define GRIDLIGHT_SEED_WEAK 1       /* grown by guided matching from a weak RANSAC seed */
+#define GRIDLIGHT_SEED_CLUSTER 2    /* a seed from clustered candidates, grown by guided matching */
 
 /* Tracks one frame (the rig camera's size; any GRIDLIGHT_PIXEL_* format). A frame whose pose
  * cannot be trusted is not an error: the result says LOST and why. */

@@ -126,4 +126,8 @@ const SurfaceMap& Session::map() const {
   return tracker_->map();
 }
 
+int Session::working_map_points() const {
+  return tracker_ ? static_cast<int>(tracker_->working_map().size()) : 0;
+}
+
 }  // namespace gridlight

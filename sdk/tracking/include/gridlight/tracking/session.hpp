@@ -81,6 +81,9 @@ class Session {
   // The scan's map, what save_surface_map() writes (without grown points). Throws InvalidState
   // when there is no map.
   const SurfaceMap& map() const;
+  // What frames are matched against: the scan's map points and those grown from keyframes so far
+  // (0 when there is no map).
+  int working_map_points() const;
   const SurfaceMapStats& map_stats() const { return map_stats_; }
   const RigCalibration& rig() const { return rig_; }
   const SessionOptions& options() const { return options_; }
