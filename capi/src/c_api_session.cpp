@@ -178,6 +178,15 @@ GRIDLIGHT_API int32_t gridlight_session_save_map(const gridlight_session* sessio
   });
 }
 
+GRIDLIGHT_API int32_t gridlight_session_save_working_map(const gridlight_session* session, const char* path) {
+  return capi::guarded("gridlight_session_save_working_map", [&] {
+    if (session == nullptr) throw InvalidArgument("session is NULL");
+    if (path == nullptr) throw InvalidArgument("path is NULL");
+    save_surface_map(path, session->session->working_map());
+    return GRIDLIGHT_OK;
+  });
+}
+
 GRIDLIGHT_API int32_t gridlight_session_load_map(gridlight_session* session, const char* path) {
   return capi::guarded("gridlight_session_load_map", [&] {
     checked(session);

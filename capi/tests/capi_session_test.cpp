@@ -282,6 +282,43 @@ TEST_F(CApiSession, MapsSaveAndLoadAndCorruptFilesAreFileErrors) {
   fs::remove(corrupt);
 }
 
+// The working map (the scan's points and those grown from keyframes) saves like the scan's map and
+// loads into another session, which then matches against all of it.
+TEST_F(CApiSession, TheWorkingMapSavesWithItsGrownPoints) {
+  const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);
+  gridlight_session_options o = GRIDLIGHT_SESSION_OPTIONS_INIT;
+  o.grow_map = 1;
+  gridlight_session* grower = nullptr;
+  ASSERT_EQ(gridlight_session_create(rig_, &o, &grower), GRIDLIGHT_OK) << last_error();
+  EXPECT_EQ(gridlight_session_save_working_map(grower, "/tmp/x.map"), GRIDLIGHT_ERROR_INVALID_STATE);
+  ASSERT_EQ(gridlight_session_scan(grower, &p, &ref, nullptr, nullptr), GRIDLIGHT_OK) << last_error();
+  int working = 0, grown = 0;
+  for (const cv::Mat& f : frames().sequence) {
+    const gridlight_image_view v = view_of(f);
+    gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+    ASSERT_EQ(gridlight_session_track(grower, &v, &r), GRIDLIGHT_OK) << last_error();
+    grown += r.grown_points;
+    working = r.map_points;
+  }
+  ASSERT_GT(grown, 0);  // the sequence moves enough to make keyframes
+  const fs::path path = fs::temp_directory_path() / "gridlight-capi-working.map.yml.gz";
+  ASSERT_EQ(gridlight_session_save_working_map(grower, path.c_str()), GRIDLIGHT_OK) << last_error();
+  EXPECT_EQ(gridlight_session_save_working_map(nullptr, path.c_str()), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_session_save_working_map(grower, nullptr), GRIDLIGHT_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(gridlight_session_save_working_map(grower, "/nonexistent-folder/x.map.yml"), GRIDLIGHT_ERROR_FILE);
+  gridlight_session* other = nullptr;
+  ASSERT_EQ(gridlight_session_create(rig_, nullptr, &other), GRIDLIGHT_OK);
+  ASSERT_EQ(gridlight_session_load_map(other, path.c_str()), GRIDLIGHT_OK) << last_error();
+  gridlight_frame_result r = GRIDLIGHT_FRAME_RESULT_INIT;
+  ASSERT_EQ(gridlight_session_track(other, &ref, &r), GRIDLIGHT_OK) << last_error();
+  EXPECT_EQ(r.map_points, working);  // every point the grower matched against, grown ones too
+  EXPECT_EQ(r.grown_points, 0);
+  std::printf("working map: %d points, %d of them grown\n", working, grown);
+  gridlight_session_destroy(other);
+  gridlight_session_destroy(grower);
+  fs::remove(path);
+}
+
 // Sessions share nothing: four sessions on four threads give what one session gives alone.
 TEST(CApiSessionThreads, FourSessionsOnFourThreadsMatchASingleSession) {
   const gridlight_image_view p = view_of(frames().pattern), ref = view_of(frames().reference);

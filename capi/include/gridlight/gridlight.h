@@ -228,6 +228,9 @@ GRIDLIGHT_API void gridlight_scan_destroy(gridlight_scan* scan);
 
 /* Maps: save the session's map, or track against one saved earlier (same camera). */
 GRIDLIGHT_API int32_t gridlight_session_save_map(const gridlight_session* session, const char* path);
+/* Added in 0.4: saves the map frames are matched against, the scan's points and those grown
+ * from keyframes so far (grow_map), in the same format; gridlight_session_load_map reads it. */
+GRIDLIGHT_API int32_t gridlight_session_save_working_map(const gridlight_session* session, const char* path);
 GRIDLIGHT_API int32_t gridlight_session_load_map(gridlight_session* session, const char* path);
 
 #define GRIDLIGHT_TRACKING_INITIALIZING 0

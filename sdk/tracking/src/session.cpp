@@ -126,6 +126,11 @@ const SurfaceMap& Session::map() const {
   return tracker_->map();
 }
 
+const SurfaceMap& Session::working_map() const {
+  if (!tracker_) throw InvalidState("Session::working_map: no map yet");
+  return tracker_->working_map();
+}
+
 int Session::working_map_points() const {
   return tracker_ ? static_cast<int>(tracker_->working_map().size()) : 0;
 }

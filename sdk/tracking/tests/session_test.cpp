@@ -539,7 +539,20 @@ TEST(Tracker, GrownPointsCarryTheTrackPastTheScannedArea) {
   ASSERT_GT(depth_error.size(), 30u);
   std::nth_element(depth_error.begin(), depth_error.begin() + depth_error.size() / 2, depth_error.end());
   EXPECT_LT(depth_error[depth_error.size() / 2], 0.01);
-  // The saved map is the scan's; reset() forgets what was grown.
+  // The working map saves like any map: a tracker loading it relocalises where only grown points
+  // are left, as well as the one that grew them.
+  const std::string saved = (std::filesystem::temp_directory_path() / "gridlight-working-map.yml.gz").string();
+  save_surface_map(saved, working);
+  const SurfaceMap loaded = load_surface_map(saved);
+  std::filesystem::remove(saved);
+  ASSERT_EQ(loaded.size(), working.size());
+  Tracker relocalised(loaded, surf);
+  const auto at_probe = world().render(plan, SequenceKind::kOrbit, probe);
+  const FrameResult again = relocalised.track(at_probe.image);
+  ASSERT_TRUE(again.has_pose()) << to_string(again.reason);
+  EXPECT_GE(again.inliers, 3 * without.inliers);
+  EXPECT_LT(rotation_error_deg(*again.cam_from_world, *at_probe.truth), 0.5);
+  // map() is the scan's; reset() forgets what was grown.
   EXPECT_EQ(grown.map().size(), map.size());
   grown.reset();
   EXPECT_EQ(grown.grown_points(), 0);

@@ -81,9 +81,11 @@ class Session {
   // The scan's map, what save_surface_map() writes (without grown points). Throws InvalidState
   // when there is no map.
   const SurfaceMap& map() const;
-  // What frames are matched against: the scan's map points and those grown from keyframes so far
-  // (0 when there is no map).
-  int working_map_points() const;
+  // What frames are matched against: the scan's map and the points grown from keyframes so far,
+  // in the same form (save_surface_map() writes it like any map, so a later session can
+  // relocalise where this one grew the map). Throws InvalidState when there is no map.
+  const SurfaceMap& working_map() const;
+  int working_map_points() const;  // its size (0 when there is no map)
   const SurfaceMapStats& map_stats() const { return map_stats_; }
   const RigCalibration& rig() const { return rig_; }
   const SessionOptions& options() const { return options_; }
