@@ -169,22 +169,26 @@ GRIDLIGHT_API int32_t gridlight_scan_export_ply(const gridlight_scan* scan, cons
 
 GRIDLIGHT_API void gridlight_scan_destroy(gridlight_scan* scan) { delete scan; }
 
-GRIDLIGHT_API int32_t gridlight_session_save_map(const gridlight_session* session, const char* path) {
-  return capi::guarded("gridlight_session_save_map", [&] {
+namespace {
+
+// Writes the session's scan map, or the working map (with the grown points), in the map format.
+int32_t save_map_of(const char* function, const gridlight_session* session, const char* path, bool working) {
+  return capi::guarded(function, [&] {
     if (session == nullptr) throw InvalidArgument("session is NULL");
     if (path == nullptr) throw InvalidArgument("path is NULL");
-    save_surface_map(path, session->session->map());
+    save_surface_map(path, working ? session->session->working_map() : session->session->map());
     return GRIDLIGHT_OK;
   });
 }
 
+}  // namespace
+
+GRIDLIGHT_API int32_t gridlight_session_save_map(const gridlight_session* session, const char* path) {
+  return save_map_of("gridlight_session_save_map", session, path, false);
+}
+
 GRIDLIGHT_API int32_t gridlight_session_save_working_map(const gridlight_session* session, const char* path) {
-  return capi::guarded("gridlight_session_save_working_map", [&] {
-    if (session == nullptr) throw InvalidArgument("session is NULL");
-    if (path == nullptr) throw InvalidArgument("path is NULL");
-    save_surface_map(path, session->session->working_map());
-    return GRIDLIGHT_OK;
-  });
+  return save_map_of("gridlight_session_save_working_map", session, path, true);
 }
 
 GRIDLIGHT_API int32_t gridlight_session_load_map(gridlight_session* session, const char* path) {
