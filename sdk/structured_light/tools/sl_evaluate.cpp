@@ -24,9 +24,9 @@ using namespace gridlight;
 namespace {
 
 // A board node's height above its view's fitted plane (towards the camera), where it lies on the
-// board (the checkerboard's frame, from the view's board pose) and in the camera image.
+// board (the checkerboard's frame, from the view's board pose), in the camera image and in the
+// projector image.
 struct BoardHeight {
-  int view = 0;
   double height = 0.0;
   cv::Point2d on_board, in_image, in_projector;
 };
@@ -42,10 +42,11 @@ double correlation(const std::vector<double>& a, const std::vector<double>& b) {
   return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
 }
 
-// Heights of view `a` against those of view `b` at the nearest node within `radius` (by place
-// on the board, in the camera image or in the projector image): their correlation, over at least 30 pairs (else NaN).
 enum class Place { kBoard, kImage, kProjector };
 
+// Heights of view `a` against those of view `b` at the nearest node within `radius` (by place on
+// the board, in the camera image or in the projector image): their correlation, over at least 30
+// pairs (else NaN).
 double paired_correlation(const std::vector<BoardHeight>& a, const std::vector<BoardHeight>& b, Place place,
                           double radius) {
   std::vector<double> x, y;
@@ -233,7 +234,7 @@ int main(int argc, char** argv) {
       for (const GridNode& n : scanned.nodes) {
         if (!n.has_point() || std::abs((cv::Vec3d(n.point) - board.t).dot(bn)) > 20.0) continue;
         const cv::Vec3d in_board = board.R.t() * (cv::Vec3d(n.point) - board.t);
-        board_heights[view.view].push_back({view.view, toward_camera * (cv::Vec3d(n.point) - plane.centroid).dot(plane.normal),
+        board_heights[view.view].push_back({toward_camera * (cv::Vec3d(n.point) - plane.centroid).dot(plane.normal),
                                             {in_board[0], in_board[1]}, n.cam_px, n.prj_px});
       }
     }
