@@ -10,6 +10,7 @@
 #include "gridlight/calibration/rig_file.hpp"
 #include "gridlight/structured_light/scanner.hpp"
 #include "rig_a_reference.hpp"
+#include "board_shape.hpp"
 #include "shape_fit.hpp"
 
 namespace gridlight {
@@ -102,9 +103,8 @@ TEST_F(RigATest, BoardIsPlanar) {
     }
     ASSERT_GT(points.size(), 200u) << "view " << view.view;
     const shape_fit::PlaneFit plane = shape_fit::fit_plane(points);
-    // Over the whole board the calibration itself limits planarity (its own reference nodes
-    // triangulate to 0.5-1.3 mm RMS, see docs/structured_light.md); the decoder's own noise,
-    // node against the mean of its four neighbours, is far below.
+    // Over the whole board the board's own bend limits planarity (next test); the decoder's own
+    // noise, node against the mean of its four neighbours, is far below.
     EXPECT_LT(plane.rms, 1.3) << "view " << view.view;
     double sum = 0.0;
     int n = 0;
@@ -122,6 +122,33 @@ TEST_F(RigATest, BoardIsPlanar) {
     // The depth map covers the board where the mesh does and agrees with the nodes.
     ASSERT_EQ(result.depth.size(), cv::Size(640, 480));
     EXPECT_GT(cv::countNonZero(result.depth), 20000) << "view " << view.view;
+  }
+}
+
+// The board's departure from its plane is its own shape: the heights repeat at the same place
+// on the board from pose to pose, not at the same camera or projector pixel, and once the shape
+// the other views show is subtracted every view is planar within 1 mm (docs/structured_light.md).
+TEST_F(RigATest, TheBoardsDepartureFromItsPlaneIsItsOwnShape) {
+  const Scanner scanner(*pattern_, *rig_);
+  board_shape::Views views;
+  for (const rig_a::ReferenceView& view : *views_) {
+    const ScanResult result = scanner.scan(frame(view.view));
+    views[view.view] =
+        board_shape::board_heights(result.nodes, RigidTransform::from_rodrigues(view.board_rvec, view.board_tvec), 20.0);
+  }
+  ASSERT_EQ(views.size(), 8u);
+  int pairs = 0;
+  // Measured: 0.67 over 28 pairs on the board, -0.03 in the camera image, 0.01 in the projector's.
+  EXPECT_GT(board_shape::median_correlation(views, board_shape::Place::kBoard, 8.0, &pairs), 0.5);
+  EXPECT_EQ(pairs, 28);
+  EXPECT_LT(std::abs(board_shape::median_correlation(views, board_shape::Place::kImage, 6.0)), 0.2);
+  EXPECT_LT(std::abs(board_shape::median_correlation(views, board_shape::Place::kProjector, 10.0)), 0.2);
+  for (const auto& [view, nodes] : views) {
+    const board_shape::ShapeSubtracted s = board_shape::shape_subtracted(views, view, 10.0);
+    EXPECT_GT(s.nodes, static_cast<int>(0.85 * nodes.size())) << "view " << view;
+    // Measured 0.47-0.81 mm after, 0.92-1.15 mm before.
+    EXPECT_LT(s.after_rms, 0.9) << "view " << view;
+    EXPECT_LT(s.after_rms, 0.9 * s.before_rms) << "view " << view;
   }
 }
 

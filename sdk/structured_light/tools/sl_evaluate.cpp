@@ -16,6 +16,7 @@
 #include "gridlight/calibration/rig_file.hpp"
 #include "gridlight/structured_light/grid_decoder.hpp"
 #include "gridlight/structured_light/scanner.hpp"
+#include "board_shape.hpp"
 #include "shape_fit.hpp"
 #include "rig_a_reference.hpp"
 
@@ -23,104 +24,22 @@ using namespace gridlight;
 
 namespace {
 
-// A board node's height above its view's fitted plane (towards the camera), where it lies on the
-// board (the checkerboard's frame, from the view's board pose), in the camera image and in the
-// projector image.
-struct BoardHeight {
-  double height = 0.0;
-  cv::Point2d on_board, in_image, in_projector;
-};
-
-double correlation(const std::vector<double>& a, const std::vector<double>& b) {
-  const double n = static_cast<double>(a.size());
-  double ma = 0, mb = 0;
-  for (size_t k = 0; k < a.size(); ++k) ma += a[k] / n, mb += b[k] / n;
-  double sab = 0, saa = 0, sbb = 0;
-  for (size_t k = 0; k < a.size(); ++k) {
-    sab += (a[k] - ma) * (b[k] - mb), saa += (a[k] - ma) * (a[k] - ma), sbb += (b[k] - mb) * (b[k] - mb);
-  }
-  return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
-}
-
-enum class Place { kBoard, kImage, kProjector };
-
-// Heights of view `a` against those of view `b` at the nearest node within `radius` (by place on
-// the board, in the camera image or in the projector image): their correlation, over at least 30
-// pairs (else NaN).
-double paired_correlation(const std::vector<BoardHeight>& a, const std::vector<BoardHeight>& b, Place place,
-                          double radius) {
-  std::vector<double> x, y;
-  for (const BoardHeight& p : a) {
-    const BoardHeight* best = nullptr;
-    double best_d = radius;
-    for (const BoardHeight& q : b) {
-      const double d = cv::norm(place == Place::kBoard   ? p.on_board - q.on_board
-                                : place == Place::kImage ? p.in_image - q.in_image
-                                                         : p.in_projector - q.in_projector);
-      if (d < best_d) best_d = d, best = &q;
-    }
-    if (best) x.push_back(p.height), y.push_back(best->height);
-  }
-  return x.size() >= 30 ? correlation(x, y) : std::nan("");
-}
-
-// RMS about the least-squares plane height = a u + b v + c over the board coordinates.
-double plane_rms(const std::vector<std::pair<cv::Point2d, double>>& h) {
-  if (h.size() < 3) return 0.0;
-  cv::Mat A(static_cast<int>(h.size()), 3, CV_64F), z(static_cast<int>(h.size()), 1, CV_64F), c;
-  for (size_t k = 0; k < h.size(); ++k) {
-    A.at<double>(static_cast<int>(k), 0) = h[k].first.x / 100.0;
-    A.at<double>(static_cast<int>(k), 1) = h[k].first.y / 100.0;
-    A.at<double>(static_cast<int>(k), 2) = 1.0;
-    z.at<double>(static_cast<int>(k)) = h[k].second;
-  }
-  cv::solve(A, z, c, cv::DECOMP_SVD);
-  const cv::Mat r = A * c - z;
-  return std::sqrt(r.dot(r) / static_cast<double>(h.size()));
-}
-
-double median_of(std::vector<double> v) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
-  if (v.empty()) return std::nan("");
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
-
-// Is a board's departure from its plane the board's own shape or the scan's error? The board's
-// shape travels with the board: the same place on it is as high above its plane in every pose,
-// wherever it appears in the images; errors of a lens model stay at their camera or projector
-// pixel, and decoder noise repeats nowhere. Prints both correlations over the view pairs, then each view's
-// plane RMS once the shape the other views show at each place (mean height of their nodes within
-// 10 mm) is subtracted.
-void print_board_shape(const std::map<int, std::vector<BoardHeight>>& views) {
-  std::vector<double> by_board, by_image, by_projector;
-  for (auto a = views.begin(); a != views.end(); ++a)
-    for (auto b = std::next(a); b != views.end(); ++b) {
-      by_board.push_back(paired_correlation(a->second, b->second, Place::kBoard, 8.0));
-      by_image.push_back(paired_correlation(a->second, b->second, Place::kImage, 6.0));
-      by_projector.push_back(paired_correlation(a->second, b->second, Place::kProjector, 10.0));
-    }
+// Prints board_shape's evidence for the rig-a board views: both correlations over the view pairs,
+// then each view's plane RMS once the shape the other views show is subtracted.
+void print_board_shape(const board_shape::Views& views) {
+  using board_shape::Place;
+  int pairs = 0;
+  const double by_board = board_shape::median_correlation(views, Place::kBoard, 8.0, &pairs);
   std::printf("board shape: heights above each view's plane correlate between two views at the same place on the board "
-              "(nodes within 8 mm) with median %.2f over %zu view pairs, at the same camera pixel (within 6 px) with "
+              "(nodes within 8 mm) with median %.2f over %d view pairs, at the same camera pixel (within 6 px) with "
               "median %.2f, at the same projector pixel (within 10 px) with median %.2f\n",
-              median_of(by_board), by_board.size(), median_of(by_image), median_of(by_projector));
+              by_board, pairs, board_shape::median_correlation(views, Place::kImage, 6.0),
+              board_shape::median_correlation(views, Place::kProjector, 10.0));
   for (const auto& [view, nodes] : views) {
-    std::vector<std::pair<cv::Point2d, double>> before, after;
-    for (const BoardHeight& p : nodes) {
-      double sum = 0;
-      int n = 0;
-      for (const auto& [other, others] : views) {
-        if (other == view) continue;
-        for (const BoardHeight& q : others)
-          if (cv::norm(p.on_board - q.on_board) < 10.0) sum += q.height, ++n;
-      }
-      if (n < 3) continue;
-      before.push_back({p.on_board, p.height});
-      after.push_back({p.on_board, p.height - sum / n});
-    }
-    std::printf("   view %02d: %zu of %zu board nodes where the other views show the board: plane RMS %.3f mm, %.3f mm "
+    const board_shape::ShapeSubtracted s = board_shape::shape_subtracted(views, view, 10.0);
+    std::printf("   view %02d: %d of %zu board nodes where the other views show the board: plane RMS %.3f mm, %.3f mm "
                 "with their shape subtracted\n",
-                view, before.size(), nodes.size(), plane_rms(before), plane_rms(after));
+                view, s.nodes, nodes.size(), s.before_rms, s.after_rms);
   }
 }
 
@@ -160,7 +79,7 @@ int main(int argc, char** argv) {
   with_rig.set_rig(loaded.rig);
   const cv::Matx33d F = loaded.rig.fundamental();
 
-  std::map<int, std::vector<BoardHeight>> board_heights;
+  board_shape::Views board_heights;
   std::printf("view | ref | found<=1.5px | correct | cand | decoded(no rig) | epi<=1.5 (no rig) | decoded(rig) | amended | ms\n");
   for (const rig_a::ReferenceView& view : views) {
     const cv::Mat frame = cv::imread(rig_a::frame_path(data, view.view), cv::IMREAD_COLOR);
@@ -229,15 +148,7 @@ int main(int argc, char** argv) {
       board_sum += d * d;
     }
     const shape_fit::PlaneFit plane = shape_fit::fit_plane(on_board);
-    {
-      const double toward_camera = plane.normal.dot(plane.centroid) < 0 ? 1.0 : -1.0;
-      for (const GridNode& n : scanned.nodes) {
-        if (!n.has_point() || std::abs((cv::Vec3d(n.point) - board.t).dot(bn)) > 20.0) continue;
-        const cv::Vec3d in_board = board.R.t() * (cv::Vec3d(n.point) - board.t);
-        board_heights[view.view].push_back({toward_camera * (cv::Vec3d(n.point) - plane.centroid).dot(plane.normal),
-                                            {in_board[0], in_board[1]}, n.cam_px, n.prj_px});
-      }
-    }
+    board_heights[view.view] = board_shape::board_heights(scanned.nodes, board, 20.0);
     // The same triangulation applied to the reference nodes: how planar the calibration lets a
     // board be, whatever the decoder.
     ScanResult reference;
