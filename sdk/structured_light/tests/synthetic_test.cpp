@@ -110,7 +110,7 @@ TEST(SyntheticTest, PropagationGivesAContestedLabelToOneOfItsClaims) {
 
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,
 // albedo, ambient light, noise and blur), pooled: the figure the 97% bar is about, pinned at the
-// bar (docs/structured_light.md: 97.4% over all 20; the default scene, 95.3%, misses it).
+// bar (docs/structured_light.md: 97.5% over all 20; the default scene, 96.2%, misses it).
 TEST(SyntheticTest, SweepScenesPooled) {
   const LoadedRig rig = sim::default_rig();
   const PatternDescriptor pattern = make_pattern(rig.rig.projector.image_size);
@@ -139,8 +139,9 @@ TEST(SyntheticTest, SweepScenesPooled) {
   ASSERT_GT(visible, 2000);
   // Measured 2272 of 2336 (97.3%; 2270 before the propagation's conflict rule, 2262 before the
   // ridge search reached the frame border, 2251 before the island decoding and the border half
-  // pixel, 2241 before the linking, join and set-decoding changes) with GCC 12 Release; clang 14 ASan+UBSan renders the same scenes now
-  // that the sweep draws its random numbers in a fixed order (they rendered other scenes before).
+  // pixel, 2241 before the linking, join and set-decoding changes) with GCC 12 Release; clang 14
+  // ASan+UBSan renders the same scenes now that the sweep draws its random numbers in a fixed
+  // order (they rendered other scenes before).
   // The bar itself (97%; all 20 scenes: 97.5%).
   EXPECT_GE(found, 0.97 * visible);
   EXPECT_GE(correct, 0.995 * decoded);

@@ -78,8 +78,8 @@ class Session {
   void reset();
 
   bool has_map() const { return tracker_ != nullptr; }
-  // The scan's map, what save_surface_map() writes (without grown points). Throws InvalidState
-  // when there is no map.
+  // The scan's map, without grown points (what gridlight_session_save_map writes). Throws
+  // InvalidState when there is no map.
   const SurfaceMap& map() const;
   // What frames are matched against: the scan's map and the points grown from keyframes so far,
   // in the same form (save_surface_map() writes it like any map, so a later session can
