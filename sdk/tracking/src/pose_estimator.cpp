@@ -1094,7 +1094,7 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
         if (trace) trace->cluster_seed_kept = true;
         est.matches = std::max(est.matches, static_cast<int>(c.matches.size()));
         return finish_pose(keypoints, descriptors, rival_candidates, std::move(c.pose), std::move(c.matches),
-                           std::move(c.points), std::move(c.pixels), std::move(est), trace, timer, true);
+                           std::move(c.points), std::move(c.pixels), std::move(est), trace, timer, true, true);
       }
     }
     est.reason = reason;
@@ -1223,14 +1223,15 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
     return cluster_or(TrackingReason::kTooFewMatches);
   }
   return finish_pose(keypoints, descriptors, rival_candidates, std::move(refined), std::move(final_matches),
-                     std::move(points), std::move(pixels), std::move(est), trace, timer, false);
+                     std::move(points), std::move(pixels), std::move(est), trace, timer,
+                     options_.weak_seed_strict_rivals && from_weak_seed, true);
 }
 
 PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                         const std::vector<Match>& rival_candidates, RefinedPose refined,
                                         std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                                         std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
-                                        StageTimer& timer, bool from_cluster) const {
+                                        StageTimer& timer, bool strict_rivals, bool may_swap) const {
   // The descriptor cap of guided matching, the winner's and its rivals' (step 3d).
   float max_distance = 0;
   {
@@ -1295,10 +1296,40 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     if (rival && rival->margin() <= -options_.rival_sigmas) est.reason = TrackingReason::kAmbiguousPose;
     // A pose from clustered candidates stood on no ratio test, so a rival ahead of it by fewer
     // sigmas refuses it (rig-a pair 3 -> 1: a quarter-turn alias 2.5 sigmas behind the true pose).
-    if (rival && from_cluster && rival->margin() <= -options_.cluster_rival_sigmas) {
+    if (rival && strict_rivals && rival->margin() <= -options_.cluster_rival_sigmas) {
       est.reason = TrackingReason::kAmbiguousPose;
     }
     timer.lap(est.timings, "rivals");
+    // The rival leads by so much that it, not the winner, may be the pose (rig-a: a winner
+    // shifted by whole squares explains 183 of the 365 map points it puts in view, its rival, the
+    // true pose, 157 of 217). It is finished as a pose of its own, as strictly as one from
+    // clustered candidates, and with no further swap: kept only if it then stands on its own.
+    if (rival && may_swap && options_.rival_swap && rival->margin() <= -options_.rival_sigmas) {
+      const std::vector<Match> guided = guided_match(keypoints, descriptors, rival->cam_from_world, max_distance);
+      if (static_cast<int>(guided.size()) >= options_.min_inliers) {
+        std::vector<cv::Point3f> s_points;
+        std::vector<cv::Point2f> s_pixels;
+        correspondences(guided, keypoints, s_points, s_pixels);
+        RefinedPose s = refine_pose(s_points, s_pixels, map_->camera, rival->cam_from_world,
+                                    options_.ransac_threshold_px, options_.lm_iterations);
+        if (!s.inliers.empty()) {
+          // Its own trace, kept only with the pose: a refused swap leaves the winner's as it was.
+          std::optional<PoseTrace> swap_trace;
+          if (trace) swap_trace = *trace;
+          PoseEstimate swapped =
+              finish_pose(keypoints, descriptors, rival_candidates, std::move(s), guided, std::move(s_points),
+                          std::move(s_pixels), est, swap_trace ? &*swap_trace : nullptr, timer, true, false);
+          if (swapped.cam_from_world) {
+            swapped.rival_swapped = true;
+            if (trace) {
+              *trace = std::move(*swap_trace);
+              trace->rival_swapped = true;
+            }
+            return swapped;
+          }
+        }
+      }
+    }
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.rms_px = refined.rms_px;

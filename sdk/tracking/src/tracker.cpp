@@ -193,6 +193,7 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.weak_guided_matches = est.weak_guided_matches;
   r.clusters_tried = est.clusters_tried;
   r.cluster_seed_kept = est.cluster_seed_kept;
+  r.rival_swapped = est.rival_swapped;
   if (est.cam_from_world && grown_points() > 0 && 2 * scan_inliers(est) < est.inliers &&
       est.sigma.position_percent > options_.growth.max_grown_position_sigma_percent) {
     // Grown points carry their triangulation errors, which the sigma (pixel noise only) does not

@@ -157,6 +157,38 @@ TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
   EXPECT_EQ(refused.reason, TrackingReason::kAmbiguousPose);
 }
 
+// A refuted winner's rival is the pose (rival_swap): scan view 07, track the white-light frame of
+// view 08 (the board turned 93 deg). The clustered candidates grow the quarter-turn alias, 90 deg
+// off; its rival, the true pose, explains 105 map points the alias does not against 29 (6.6
+// sigmas). Without the swap the frame has no pose; with it the rival, finished as a pose of its
+// own, is posed within a degree or two.
+TEST(Session, ARivalFarAheadOfTheWinnerIsThePose) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  auto track_7_8 = [&](bool swap) {
+    SessionOptions o;
+    o.tracker.independent = true;
+    o.tracker.pose.rival_swap = swap;
+    Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
+    s.scan(cv::imread(dir + "colorGrid07.png"), cv::imread(dir + "lightGrid07.png"));
+    return s.track(cv::imread(dir + "lightGrid08.png"));
+  };
+  const FrameResult refused = track_7_8(false);
+  EXPECT_FALSE(refused.has_pose());
+  EXPECT_EQ(refused.reason, TrackingReason::kAmbiguousPose);
+  EXPECT_LT(refused.evidence_explained, refused.rival_explained);
+
+  const FrameResult swapped = track_7_8(true);
+  ASSERT_TRUE(swapped.has_pose()) << to_string(swapped.reason);
+  EXPECT_TRUE(swapped.rival_swapped);
+  const RigidTransform truth = rig_a_board_to_cam(dir, 8) * rig_a_board_to_cam(dir, 7).inverse();
+  EXPECT_LT(rotation_error_deg(*swapped.cam_from_world, truth), 2.0);
+  EXPECT_LT(cv::norm(swapped.cam_from_world->inverse().t - truth.inverse().t), 0.03 * cv::norm(truth.t));
+  // Its own best rival (the alias it replaced, or another) is behind it now.
+  EXPECT_GT(swapped.evidence_explained, swapped.rival_explained);
+}
+
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh
 // get the depth of a local plane of scanned nodes. Measured against the renderer's depth (decoder
 // fc3e9bd): 37 extended points, median 0.009 %, max 0.040 % of depth (mesh points: median 0.036 %,

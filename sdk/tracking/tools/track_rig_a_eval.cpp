@@ -31,6 +31,7 @@
 //                 Rotation mode prints, per view, how far the map points lie from the board
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
 //   --rival-sigmas Z  PoseEstimatorOptions::rival_sigmas (0: no rival search, the previous pipeline).
+//   --rival-swap 0|1  PoseEstimatorOptions::rival_swap.
 //   --evidence 1|2  per frame that passes the verdict (pairs: all; rotation: gross, refused or with
 //                 a rival explaining half as much), the map points the pose and its best rival
 //                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
@@ -67,6 +68,8 @@ namespace {
 bool g_diagnose = false;
 bool g_evidence = false, g_evidence_tries = false, g_one_thread = false;
 double g_rival_sigmas = -1;
+int g_rival_swap = -1;
+int g_weak_strict = -1;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
 double g_refined_fraction = -1, g_planar_thickness = -1;
@@ -99,6 +102,8 @@ SessionOptions eval_options() {
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
   if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
   if (g_rival_sigmas >= 0) o.tracker.pose.rival_sigmas = g_rival_sigmas;
+  if (g_rival_swap >= 0) o.tracker.pose.rival_swap = g_rival_swap != 0;
+  if (g_weak_strict >= 0) o.tracker.pose.weak_seed_strict_rivals = g_weak_strict != 0;
   if (g_weak_seed >= 0) o.tracker.pose.weak_seed_guided = g_weak_seed != 0;
   if (g_weak_seed_inliers > 0) o.tracker.pose.weak_seed_inliers = g_weak_seed_inliers;
   if (g_weak_min_inliers > 0) o.tracker.pose.weak_min_inliers = g_weak_min_inliers;
@@ -442,6 +447,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   std::vector<double> margins, rival_ms, rival_share, track_cpu_ms;
   // Guided matching from a weak seed: frames where it ran, poses standing on it, their worst error.
   int weak_tried = 0, weak_posed = 0;
+  int swapped = 0;
+  double swapped_worst_deg = 0, swapped_worst_pct = 0;
   double weak_worst_deg = 0, weak_worst_pct = 0;
   std::vector<double> weak_ms;  // wall-clock time of the stage where it ran
   for (int view : views) {
@@ -485,6 +492,11 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         ++posed;
         e = pose_error(*r.cam_from_world, truth, distance);
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
+      }
+      if (r.has_pose() && r.rival_swapped) {
+        ++swapped;
+        swapped_worst_deg = std::max(swapped_worst_deg, e.rotation_deg);
+        swapped_worst_pct = std::max(swapped_worst_pct, e.translation_percent);
       }
       if (r.weak_seed_tried) {
         ++weak_tried;
@@ -566,6 +578,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   }
   std::printf("weak seed (step 2c): tried on %d warps (median %.2f ms wall clock there), %d posed on it (worst %.3f "
               "deg, %.3f%%)\n", weak_tried, median(weak_ms), weak_posed, weak_worst_deg, weak_worst_pct);
+  std::printf("rival swap (step 3d): %d posed as the rival of a refuted winner (worst %.3f deg, %.3f%%)\n", swapped,
+              swapped_worst_deg, swapped_worst_pct);
   std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
               "median %.3f%%; gross (all views) %d\n", all_posed_half, all_half,
               all_half ? 100.0 * all_posed_half / all_half : 0.0, median(all_rot), median(all_trans), all_gross);
@@ -608,14 +622,15 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
         trans.push_back(e.translation_percent);
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
       }
-      std::printf("%2d %2d  %7.1f    %-9s %5d  %5.2f  %s  %s  %s%s\n", a, b, rotation_angle(truth.R) / kDeg,
+      std::printf("%2d %2d  %7.1f    %-9s %5d  %5.2f  %s  %s  %s%s%s\n", a, b, rotation_angle(truth.R) / kDeg,
                   to_string(r.state), r.inliers, r.rms_px,
                   r.has_pose() ? cv::format("%7.3f", e.rotation_deg).c_str() : "      -",
                   r.has_pose() ? cv::format("%9.3f", e.translation_percent).c_str() : "        -",
                   to_string(r.reason),
                   r.weak_seed_tried ? cv::format("  [weak seed %d: %d guided%s]", r.weak_seed_inliers,
                                                  r.weak_guided_matches, r.weak_seed_kept ? ", kept" : "").c_str()
-                                    : "");
+                                    : "",
+                  r.rival_swapped ? "  [rival swap]" : "");
       if (csv) {
         csv << "pair," << a << ',' << b << ",,,,,," << to_string(r.state) << ",\"" << to_string(r.reason) << "\","
             << r.inliers << ',' << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
@@ -653,6 +668,8 @@ int main(int argc, char** argv) {
     else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
     else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;
     else if (a == "--rival-sigmas") g_rival_sigmas = std::atof(v.c_str());
+    else if (a == "--rival-swap") g_rival_swap = std::atoi(v.c_str());
+    else if (a == "--weak-strict") g_weak_strict = std::atoi(v.c_str());
     else if (a == "--one-thread") g_one_thread = std::atoi(v.c_str()) != 0;
     else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
     else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());

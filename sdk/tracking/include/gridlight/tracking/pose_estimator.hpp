@@ -49,7 +49,8 @@
 //               by voting; each such rival is refined and guided-matched like the winner, and the
 //               map points each explains (a frame keypoint of the same sign at its projection) are
 //               compared where the two disagree; a rival clearly ahead (a sign test) makes the
-//               pose ambiguous (kAmbiguousPose).
+//               pose ambiguous (kAmbiguousPose), or with rival_swap is finished as the pose in its
+//               place and kept when it stands on its own.
 //  4. verdict   a pose is only returned when every check holds: enough matches, enough inliers,
 //               enough of the matches are inliers, the RMS is low, all inliers lie in front of the
 //               camera and they are not bunched in a small patch of the image. Otherwise the result
@@ -198,6 +199,10 @@ struct PoseEstimatorOptions {
   // Step 3d refuses a pose from step 2d when its best rival leads by this many sigmas (instead of
   // rival_sigmas): such a pose stood on no ratio test.
   double cluster_rival_sigmas = 2.0;
+  // Step 3d judges a pose from a weak seed (step 2c) at cluster_rival_sigmas too: its seed had
+  // fewer ratio-test inliers than a pose needs (rig-a hold-out warp: a weak-seed pose shifted by
+  // whole squares, 9 % off, was 3.8 sigmas behind its rival).
+  bool weak_seed_strict_rivals = true;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
   // projection) are counted; when they favour the rival by this many standard deviations of an
@@ -205,6 +210,12 @@ struct PoseEstimatorOptions {
   // kAmbiguousPose. 0 turns the rival search off. On rig-a the aliased poses were 6.2 and 8.5
   // sigmas behind their rivals, right poses at most 3.3 (warps) and never behind on the pairs.
   double rival_sigmas = 4.0;
+  // Step 3d: a rival that leads by rival_sigmas is finished as the pose in the winner's place:
+  // guided matching from it, steps 3b-4, its own rivals judged at cluster_rival_sigmas, no second
+  // swap; kAmbiguousPose when it does not stand. On rig-a a winner shifted by whole squares puts
+  // map points in view that the frame does not show, and its rival was the true pose (3 warps
+  // and 2 board pairs posed, none wrong).
+  bool rival_swap = true;
   double evidence_radius_px = 3.0;
   // Each frame keypoint's this many nearest map points vote for the rivals' shifts: on a
   // checkerboard a corner's right map point is rarely among its first few.
@@ -236,6 +247,7 @@ struct PoseEstimate {
   int evidence_explained = 0;
   int rival_explained = -1;
   int rival_in_view = 0;
+  bool rival_swapped = false;  // the pose is the first winner's best rival (rival_swap)
   // Of the map points both put in view: explained by the winner only, by the rival only.
   int winner_only = 0, rival_only = 0;
   // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
@@ -271,6 +283,7 @@ struct PoseTrace {
   std::optional<RigidTransform> passed;  // the pose that passed the verdict, before step 3d
   std::optional<RigidTransform> rival;  // the best rival of step 3d, when one was found
   double rival_turn_deg = 0;            // its turn about the inlier plane's normal
+  bool rival_swapped = false;           // the pose is the first winner's rival
   struct RivalTry {
     double turn_deg = 0;
     int votes = 0, inliers = 0, explained = 0, winner_only = 0, rival_only = 0;
@@ -343,12 +356,13 @@ class PoseEstimator {
                                  const std::vector<Match>& candidates, int* clusters_tried,
                                  TrackingReason* refusal) const;
   // Steps 3b-4 on a pose that has its support (refined on `final_matches`, parallel to
-  // points/pixels); `from_cluster` when it comes from step 2d.
+  // points/pixels); `strict_rivals`: its rivals are judged at cluster_rival_sigmas (a pose from
+  // step 2d, 2c or a swap); `may_swap`: a rival far ahead may take its place (rival_swap).
   PoseEstimate finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                            const std::vector<Match>& rival_candidates, RefinedPose refined,
                            std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                            std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
-                           StageTimer& timer, bool from_cluster) const;
+                           StageTimer& timer, bool strict_rivals, bool may_swap) const;
   struct Rival {
     RigidTransform cam_from_world;
     Evidence evidence;

@@ -134,6 +134,7 @@ struct FrameResult {
   // Clustered candidates (step 2d): clusters tried, whether the pose stands on one.
   int clusters_tried = 0;
   bool cluster_seed_kept = false;
+  bool rival_swapped = false;  // the pose is the best rival of a first pose it refuted (step 3d)
   int grown_points = 0;  // map points this frame added (MapGrowthOptions; 0 unless it became a keyframe)
   StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "cluster", "guided", "planar", "rivals", "klt", "grow" (those that ran), "total"
 
