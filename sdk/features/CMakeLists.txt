@@ -8,6 +8,7 @@ gridlight_add_library(gridlight_features
     src/fast_hessian.cpp
     src/orientation.cpp
     src/descriptor.cpp
+    src/turned_descriptors.cpp
     src/keypoint_cap.cpp
     src/evaluation.cpp
   PUBLIC_LINKS gridlight_core opencv_core opencv_features2d
@@ -21,6 +22,7 @@ gridlight_add_test(surf_test
     test/surf_invariance_test.cpp
     test/surf_oxford_test.cpp
     test/evaluation_test.cpp
+    test/turned_descriptors_test.cpp
   LINKS gridlight_features opencv_imgcodecs opencv_imgproc)
 
 gridlight_add_benchmark(surf_benchmark

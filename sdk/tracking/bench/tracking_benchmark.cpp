@@ -1,5 +1,6 @@
 // Tracking speed on one core, 640x480 (the thesis camera on the virtual rig, the head scene):
-//  - FullTrack: every frame detected, matched and posed (SURF + 2-NN ratio + P3P RANSAC + LM).
+//  - FullTrack: every frame detected, matched and posed (SURF + 2-NN ratio + P3P RANSAC + LM);
+//               FullTrackWithoutQuarterTurns: the same with the map descriptors at one turn only.
 //  - KltTrack:  the same sequence in order with KLT between detections (a detection at least every
 //               8 frames and whenever the inliers drop).
 //  - KltGrowthTrack: KltTrack with map growth (keyframes triangulated into the map).
@@ -83,7 +84,7 @@ void report(benchmark::State& state, const std::string& name, const std::vector<
 }
 
 void track_sequence(benchmark::State& state, bool klt, const std::string& name, bool previous = false,
-                    bool growth = false, bool noise = false, bool cluster = true) {
+                    bool growth = false, bool noise = false, bool cluster = true, bool quarter_turns = true) {
   const Fixture& f = fixture();
   SessionOptions o;
   o.tracker.klt.enabled = klt;
@@ -98,6 +99,7 @@ void track_sequence(benchmark::State& state, bool klt, const std::string& name, 
     o.tracker.pose.cluster_seed = false;
   }
   o.tracker.pose.cluster_seed = o.tracker.pose.cluster_seed && cluster;
+  o.tracker.pose.quarter_turns = quarter_turns;
   Session session(f.world->rig(), o, [&](const cv::Mat&) { return f.world->ground_truth_scan(); });
   session.scan(f.reference.image, f.reference.image);
   std::vector<double> ms, wall;
@@ -122,6 +124,9 @@ void BM_KltTrack(benchmark::State& state) { track_sequence(state, true, "klt"); 
 void BM_KltGrowthTrack(benchmark::State& state) { track_sequence(state, true, "klt_growth", false, true); }
 void BM_FullTrackPrevious(benchmark::State& state) { track_sequence(state, false, "full_previous", true); }
 void BM_LostFrames(benchmark::State& state) { track_sequence(state, false, "lost", false, false, true); }
+void BM_FullTrackWithoutQuarterTurns(benchmark::State& state) {
+  track_sequence(state, false, "full_no_quarter_turns", false, false, false, true, false);
+}
 void BM_LostFramesWithoutClusters(benchmark::State& state) {
   track_sequence(state, false, "lost_no_cluster", false, false, true, false);
 }
@@ -169,6 +174,7 @@ BENCHMARK(BM_KltTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_KltGrowthTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OrbBaseline)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_FullTrackPrevious)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_FullTrackWithoutQuarterTurns)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LostFrames)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LostFramesWithoutClusters)->Unit(benchmark::kMillisecond)->Iterations(3);
 
@@ -194,6 +200,11 @@ int main(int argc, char** argv) {
     std::printf("without the weak-seed and cluster stages, one guided round and 20 LM iterations: full %.2f ms, %.2fx the ORB "
                 "baseline (current / previous %.2fx)\n", m.at("full_previous"), m.at("full_previous") / m.at("orb"),
                 m.at("full") / m.at("full_previous"));
+  }
+  if (m.count("full") && m.count("full_no_quarter_turns") && m.count("orb")) {
+    std::printf("map descriptors at one turn only: full %.2f ms, %.2fx the ORB baseline (with / without quarter turns "
+                "%.2fx)\n", m.at("full_no_quarter_turns"), m.at("full_no_quarter_turns") / m.at("orb"),
+                m.at("full") / m.at("full_no_quarter_turns"));
   }
   if (m.count("lost") && m.count("lost_no_cluster") && m.count("orb")) {
     std::printf("a frame with nothing to match (noise, as from LOST): %.2f ms, %.2fx the ORB baseline; without the "

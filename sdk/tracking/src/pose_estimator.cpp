@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "gridlight/core/error.hpp"
+#include "gridlight/features/surf.hpp"
 #include "row_selection.hpp"
 #include "similarity_votes.hpp"
 
@@ -468,6 +469,12 @@ PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptio
   options_.check();
   map.check();
   if (map.empty()) throw InvalidArgument("pose estimator: the map is empty");
+  turned_.push_back(map.descriptors);
+  const bool surf_layout =
+      map.descriptors.type() == CV_32F && (map.descriptors.cols == 64 || map.descriptors.cols == 128);
+  if (options_.quarter_turns && surf_layout) {
+    for (int q = 1; q < 4; ++q) turned_.push_back(turn_surf_descriptors(map.descriptors, q));
+  }
   partitions_.resize(options_.laplacian_sign_culling ? 2 : 1);
   std::vector<std::vector<int>> rows(partitions_.size());
   for (std::size_t i = 0; i < map.keypoints.size(); ++i) {
@@ -477,6 +484,12 @@ PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptio
     partitions_[p].map_index = rows[p];
     partitions_[p].descriptors = detail::select_rows(map.descriptors, rows[p]);
   }
+}
+
+float PoseEstimator::descriptor_distance(const cv::Mat& frame_row, int j) const {
+  float best = std::numeric_limits<float>::max();
+  for (const cv::Mat& turned : turned_) best = std::min(best, static_cast<float>(cv::norm(frame_row, turned.row(j), norm_)));
+  return best;
 }
 
 std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::KeyPoint>& keypoints,
@@ -584,7 +597,7 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match_radii(const std::v
     int best_i = -1;
     grid.near_within(p, radius[j] * radius[j], [&](int i) {
       if (options_.laplacian_sign_culling && sign_bucket(keypoints[i]) != sign_bucket(map.keypoints[j])) return false;
-      const float d = static_cast<float>(cv::norm(descriptors.row(i), map.descriptors.row(static_cast<int>(j)), norm_));
+      const float d = descriptor_distance(descriptors.row(i), static_cast<int>(j));
       if (d < best) {
         second = best;
         best = d;
@@ -1319,7 +1332,11 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
           PoseEstimate swapped =
               finish_pose(keypoints, descriptors, rival_candidates, std::move(s), guided, std::move(s_points),
                           std::move(s_pixels), est, swap_trace ? &*swap_trace : nullptr, timer, true, false);
-          if (swapped.cam_from_world) {
+          // The pose that replaces a refuted one must itself lead its own best rival (seed 5
+          // of the rig-a warps: a winner 44 deg off, refuted by a rival 97 deg off, whose
+          // refinement then stood 1.3 sigmas behind a rival of its own).
+          const bool leads = swapped.rival_explained < 0 || swapped.winner_only > swapped.rival_only;
+          if (swapped.cam_from_world && leads) {
             swapped.rival_swapped = true;
             if (trace) {
               *trace = std::move(*swap_trace);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "gridlight/core/error.hpp"
+#include "gridlight/features/surf.hpp"
 #include "gridlight/tracking/pose_estimator.hpp"
 #include "test_camera.hpp"
 
@@ -98,6 +99,17 @@ RigidTransform truth_pose() {
   return RigidTransform::from_rodrigues({0.05, -0.07, 0.3}, {25.0, -15.0, 40.0});
 }
 
+// A frame of the scene at the truth, its distinctive keypoints too.
+struct Frame {
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+};
+Frame frame_at_truth(const Scene& s) {
+  Frame f;
+  make_frame(s, truth_pose(), truth_pose(), f.keypoints, f.descriptors);
+  return f;
+}
+
 double angle_deg(const RigidTransform& a, const RigidTransform& b) {
   return rotation_angle_between(a.R, b.R) * 180.0 / CV_PI;
 }
@@ -105,9 +117,7 @@ double angle_deg(const RigidTransform& a, const RigidTransform& b) {
 TEST(GuidedMatching, AWeakSeedRecoversThePoseTheGlobalRatioTestMisses) {
   const Scene s = make_scene();
   const RigidTransform truth = truth_pose();
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat descriptors;
-  make_frame(s, truth, truth, keypoints, descriptors);
+  const auto [keypoints, descriptors] = frame_at_truth(s);
   ASSERT_GT(keypoints.size(), 200u);
 
   PoseEstimatorOptions off;
@@ -151,6 +161,35 @@ TEST(GuidedMatching, AWrongSeedGainsNoSupport) {
   // Six ratio-test matches: what the frame lacks is matches, as it said before the weak seed.
   EXPECT_LT(est.matches, PoseEstimatorOptions{}.seed_inliers);
   EXPECT_EQ(est.reason, TrackingReason::kTooFewMatches);
+}
+
+// A checkerboard corner's orientation is ambiguous by quarter turns: the frame's keypoint may have
+// picked another of the four, and its descriptor is then the map's turned (a signed permutation,
+// turn_surf_descriptors). Here every other look-alike keypoint is so turned: with quarter_turns the
+// guided matching still pairs it, without it those keypoints are lost.
+TEST(GuidedMatching, QuarterTurnedLookAlikesStillMatch) {
+  const Scene s = make_scene();
+  const RigidTransform truth = truth_pose();
+  auto [keypoints, descriptors] = frame_at_truth(s);
+  int turned = 0;
+  for (int i = 0; i < descriptors.rows; i += 2) {
+    bool distinctive = false;
+    for (int j : s.distinctive) distinctive |= cv::norm(keypoints[i].pt - s.map.keypoints[j].pt) < 40.0f &&
+                                               cv::norm(descriptors.row(i), s.map.descriptors.row(j)) < 0.5;
+    if (distinctive) continue;
+    turn_surf_descriptors(descriptors.row(i), 1 + (i / 2) % 3).copyTo(descriptors.row(i));
+    ++turned;
+  }
+  ASSERT_GT(turned, 100);
+  PoseEstimatorOptions off;
+  off.quarter_turns = false;
+  const PoseEstimate without = PoseEstimator(s.map, cv::NORM_L2, off).estimate(keypoints, descriptors);
+  const PoseEstimate with = PoseEstimator(s.map, cv::NORM_L2).estimate(keypoints, descriptors);
+  ASSERT_TRUE(with.cam_from_world.has_value()) << to_string(with.reason);
+  EXPECT_GT(with.inliers, static_cast<int>(keypoints.size()) - 20);
+  EXPECT_LT(angle_deg(*with.cam_from_world, truth), 0.1);
+  // Without the turns the turned half is not matched, whether or not the rest still poses.
+  EXPECT_LT(without.inliers, static_cast<int>(keypoints.size()) - turned + 10);
 }
 
 TEST(GuidedMatching, OptionsAreChecked) {

@@ -32,6 +32,8 @@
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
 //   --rival-sigmas Z  PoseEstimatorOptions::rival_sigmas (0: no rival search, the previous pipeline).
 //   --rival-swap 0|1  PoseEstimatorOptions::rival_swap.
+//   --weak-strict 0|1  PoseEstimatorOptions::weak_seed_strict_rivals.
+//   --quarter-turns 0|1  PoseEstimatorOptions::quarter_turns.
 //   --evidence 1|2  per frame that passes the verdict (pairs: all; rotation: gross, refused or with
 //                 a rival explaining half as much), the map points the pose and its best rival
 //                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
@@ -39,8 +41,10 @@
 //   --one-thread 1  OpenCV and SURF on this thread only, so that the printed thread CPU time of
 //                 track() is its one-core cost.
 //   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
-//                 keypoint at their true projection, their descriptor rank, and how many right ones
-//                 the ratio test, RANSAC, refinement and the final (guided) inliers keep.
+//                 keypoint at their true projection, their descriptor rank, how many of them are a
+//                 quarter turn off the frame's usual angle difference and their rank when map
+//                 descriptors may take their best quarter turn, and how many right ones the ratio
+//                 test, RANSAC, refinement and the final (guided) inliers keep.
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -70,6 +74,7 @@ bool g_evidence = false, g_evidence_tries = false, g_one_thread = false;
 double g_rival_sigmas = -1;
 int g_rival_swap = -1;
 int g_weak_strict = -1;
+int g_quarter_turns = -1;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
 int g_support_inliers = -1;
 double g_refined_fraction = -1, g_planar_thickness = -1;
@@ -104,6 +109,7 @@ SessionOptions eval_options() {
   if (g_rival_sigmas >= 0) o.tracker.pose.rival_sigmas = g_rival_sigmas;
   if (g_rival_swap >= 0) o.tracker.pose.rival_swap = g_rival_swap != 0;
   if (g_weak_strict >= 0) o.tracker.pose.weak_seed_strict_rivals = g_weak_strict != 0;
+  if (g_quarter_turns >= 0) o.tracker.pose.quarter_turns = g_quarter_turns != 0;
   if (g_weak_seed >= 0) o.tracker.pose.weak_seed_guided = g_weak_seed != 0;
   if (g_weak_seed_inliers > 0) o.tracker.pose.weak_seed_inliers = g_weak_seed_inliers;
   if (g_weak_min_inliers > 0) o.tracker.pose.weak_min_inliers = g_weak_min_inliers;
@@ -221,6 +227,10 @@ constexpr double kHitPx = 2.0;
 struct LossCounts {
   int frames = 0;
   double potential = 0, potential_sign = 0, rank0 = 0, rank_lt5 = 0;
+  // Right pairs whose keypoint angles differ by a quarter turn from the frame's most common
+  // difference (a checkerboard corner's orientation is ambiguous so), and the right map point's
+  // rank when every map descriptor may take its best quarter turn (turn_surf_descriptors).
+  double quarter_off = 0, rank0_turned = 0, rank_lt5_turned = 0;
   double ratio = 0, ratio_ok = 0, ransac = 0, ransac_ok = 0, refined = 0, refined_ok = 0, final_in = 0, final_ok = 0;
   std::map<std::string, int> reasons;
 };
@@ -237,6 +247,14 @@ void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::F
                     truth_px);
   auto correct = [&](int frame_i, int map_j) { return cv::norm(kps[frame_i].pt - truth_px[map_j]) <= kHitPx; };
   ++c.frames;
+  std::vector<cv::Mat> turned;
+  for (int q = 0; q < 4; ++q) turned.push_back(turn_surf_descriptors(map.descriptors, q));
+  auto turned_distance = [&](int frame_i, int map_j) {
+    double best = 1e30;
+    for (const cv::Mat& t : turned) best = std::min(best, cv::norm(desc.row(frame_i), t.row(map_j), cv::NORM_L2));
+    return best;
+  };
+  std::vector<double> turns;  // frame angle - map angle of the right pairs, degrees
   for (std::size_t j = 0; j < map.points.size(); ++j) {
     int hit = -1, hit_sign = -1;
     for (std::size_t i = 0; i < kps.size(); ++i) {
@@ -256,6 +274,25 @@ void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::F
     }
     if (rank == 0) ++c.rank0;
     if (rank < 5) ++c.rank_lt5;
+    turns.push_back(std::fmod(kps[hit_sign].angle - map.keypoints[j].angle + 720.0, 360.0));
+    const double dt = turned_distance(hit_sign, static_cast<int>(j));
+    int rank_t = 0;
+    for (std::size_t k = 0; k < map.points.size(); ++k) {
+      if (k == j || (map.keypoints[k].class_id > 0) != (kps[hit_sign].class_id > 0)) continue;
+      if (turned_distance(hit_sign, static_cast<int>(k)) < dt) ++rank_t;
+    }
+    c.rank0_turned += rank_t == 0;
+    c.rank_lt5_turned += rank_t < 5;
+  }
+  {
+    // The most common difference in 15 deg bins; a pair a quarter turn (+-20 deg) from it is off.
+    std::vector<int> bins(24, 0);
+    for (double t : turns) ++bins[static_cast<int>(t / 15.0) % 24];
+    const double mode = 15.0 * (std::max_element(bins.begin(), bins.end()) - bins.begin()) + 7.5;
+    for (double t : turns) {
+      const double off = std::fmod(t - mode + 720.0, 360.0);
+      for (double q : {90.0, 270.0}) c.quarter_off += std::abs(off - q) <= 20.0;
+    }
   }
   PoseTrace t;
   const PoseEstimate est = kps.size() >= 4 ? estimator.estimate(kps, desc, &t) : PoseEstimate{};
@@ -309,8 +346,9 @@ void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::F
 
 void print_losses(int view, const LossCounts& c) {
   const double n = std::max(c.frames, 1);
-  std::printf("%02d  %3d  %6.1f %6.1f  %6.1f %6.1f   %5.1f/%5.1f  %5.1f/%5.1f  %5.1f/%5.1f  %5.1f/%5.1f  %s\n", view,
-              c.frames, c.potential / n, c.potential_sign / n, c.rank0 / n, c.rank_lt5 / n, c.ratio_ok / n, c.ratio / n,
+  std::printf("%02d  %3d  %6.1f %6.1f  %6.1f %6.1f  %5.1f  %6.1f %6.1f   %5.1f/%5.1f  %5.1f/%5.1f  %5.1f/%5.1f  %5.1f/%5.1f  %s\n", view,
+              c.frames, c.potential / n, c.potential_sign / n, c.rank0 / n, c.rank_lt5 / n, c.quarter_off / n,
+              c.rank0_turned / n, c.rank_lt5_turned / n, c.ratio_ok / n, c.ratio / n,
               c.ransac_ok / n, c.ransac / n, c.refined_ok / n, c.refined / n, c.final_ok / n, c.final_in / n,
               reasons_summary(c.reasons).c_str());
 }
@@ -560,8 +598,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   if (g_diagnose) {
     std::printf("== where the right matches are lost (per frame with half in view, mean; right = within %.0f px of "
                 "the true projection)\n", kHitPx);
-    std::printf("view  n  potential same-sign  NN-rank0 rank<5  ratio ok/all  ransac ok/all  refined ok/all  "
-                "final ok/all  outcome\n");
+    std::printf("view  n  potential same-sign  NN-rank0 rank<5  quarter  turned-rank0 <5   ratio ok/all  ransac ok/all  "
+                "refined ok/all  final ok/all  outcome\n");
     for (const auto& [view, c] : diagnosis) print_losses(view, c);
   }
   if (g_evidence && !margins.empty()) {
@@ -670,6 +708,7 @@ int main(int argc, char** argv) {
     else if (a == "--rival-sigmas") g_rival_sigmas = std::atof(v.c_str());
     else if (a == "--rival-swap") g_rival_swap = std::atoi(v.c_str());
     else if (a == "--weak-strict") g_weak_strict = std::atoi(v.c_str());
+    else if (a == "--quarter-turns") g_quarter_turns = std::atoi(v.c_str());
     else if (a == "--one-thread") g_one_thread = std::atoi(v.c_str()) != 0;
     else if (a == "--map-hessian") g_map_hessian = std::atof(v.c_str());
     else if (a == "--frame-hessian") g_frame_hessian = std::atof(v.c_str());

@@ -133,4 +133,13 @@ class Surf : public cv::Feature2D {
   cv::Ptr<Workspace> workspace_;
 };
 
+// The descriptors the same keypoints would have with their angles turned by quarter_turns x 90
+// degrees (the direction keypoint angles grow): the 4x4 grid of sub-regions turns with the
+// keypoint's frame and the Haar responses swap axes, so each row is a signed permutation of
+// itself, computed without the image. For matching corners of 4-fold symmetric patterns
+// (checkerboards), whose orientation is ambiguous by quarter turns: the frame's keypoint may have
+// taken another of the four. `descriptors`: CV_32F rows of 64 or 128 floats (extended), as Surf
+// gives them; anything else throws gridlight::InvalidArgument.
+cv::Mat turn_surf_descriptors(const cv::Mat& descriptors, int quarter_turns);
+
 }  // namespace gridlight

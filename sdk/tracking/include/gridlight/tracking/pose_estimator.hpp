@@ -90,6 +90,14 @@ struct PoseEstimatorOptions {
   // same blob detected twice (another scale or orientation), not a rival: the ratio is taken
   // against the next neighbour elsewhere. 0 turns this off.
   double colocated_px = 2.0;
+  // SURF maps only: guided matching (steps 2c, 2d, 3b, 3d) compares a frame keypoint
+  // with a map point's descriptor as it would be with its keypoint turned by 0, 1, 2 or 3 quarter
+  // turns (gridlight::turn_surf_descriptors), the closest standing for the point. A checkerboard
+  // corner's orientation is ambiguous by quarter turns: on the rig-a warps a third of the right
+  // pairs had angles 90 deg apart, and their descriptors did not match. The global ratio test is
+  // left at one turn (four would double a full track's time for one warp in 351). Ignored for
+  // descriptors other than SURF's (64 or 128 floats).
+  bool quarter_turns = true;
   // Candidate support (step 2b): when the ratio-test inliers are fewer than min_inliers but at least
   // seed_inliers, every frame keypoint's candidate_k nearest map points are tested against the
   // seed pose; on repetitive texture the right map point is often the 2nd-4th neighbour. 0 = off.
@@ -392,6 +400,10 @@ class PoseEstimator {
     std::vector<int> map_index;
   };
   std::vector<Partition> partitions_;
+  // The map's descriptors at 0, 1, 2, 3 quarter turns (quarter_turns), else only at 0.
+  std::vector<cv::Mat> turned_;
+  // Distance between a frame descriptor and map point j's descriptor at its best turn.
+  float descriptor_distance(const cv::Mat& frame_row, int j) const;
 };
 
 // One Levenberg-Marquardt refinement of `cam_from_world` on all the pairs (no selection).
