@@ -1295,7 +1295,9 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
                    own_flags, trace);
     est.rival_explained = rival ? rival->evidence.explained : 0;
     est.rival_in_view = rival ? rival->evidence.in_view : 0;
-    if (rival) est.winner_only = rival->winner_only, est.rival_only = rival->rival_only;
+    // Set whether or not a rival was found: a swapped pose starts from the refuted one's estimate.
+    est.winner_only = rival ? rival->winner_only : 0;
+    est.rival_only = rival ? rival->rival_only : 0;
     if (trace) trace->passed = refined.cam_from_world;
     if (trace && rival) {
       trace->rival = rival->cam_from_world;
@@ -1334,8 +1336,9 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
                           std::move(s_pixels), est, swap_trace ? &*swap_trace : nullptr, timer, true, false);
           // The pose that replaces a refuted one must itself lead its own best rival (seed 5
           // of the rig-a warps: a winner 44 deg off, refuted by a rival 97 deg off, whose
-          // refinement then stood 1.3 sigmas behind a rival of its own).
-          const bool leads = swapped.rival_explained < 0 || swapped.winner_only > swapped.rival_only;
+          // refinement then stood 1.3 sigmas behind a rival of its own). With no rival found
+          // (both counts 0) nothing says it leads, and the frame keeps the refusal.
+          const bool leads = swapped.winner_only > swapped.rival_only;
           if (swapped.cam_from_world && leads) {
             swapped.rival_swapped = true;
             if (trace) {
