@@ -220,9 +220,9 @@ struct PoseEstimatorOptions {
   double rival_sigmas = 4.0;
   // Step 3d: a rival that leads by rival_sigmas is finished as the pose in the winner's place:
   // guided matching from it, steps 3b-4, its own rivals judged at cluster_rival_sigmas, no second
-  // swap; kAmbiguousPose when it does not stand. On rig-a a winner shifted by whole squares puts
-  // map points in view that the frame does not show, and its rival was the true pose (3 warps
-  // and 2 board pairs posed, none wrong).
+  // swap; kept only when it then leads its own best rival, else kAmbiguousPose. On rig-a a
+  // winner shifted by whole squares puts map points in view that the frame does not show, and its
+  // rival was the true pose (2-3 warps per seed and 4 board pairs posed, none wrong).
   bool rival_swap = true;
   double evidence_radius_px = 3.0;
   // Each frame keypoint's this many nearest map points vote for the rivals' shifts: on a
