@@ -38,7 +38,7 @@ cv::Mat turn_surf_descriptors(const cv::Mat& descriptors, int quarter_turns) {
   if (descriptors.empty()) return cv::Mat(0, descriptors.cols, CV_32F);
   if (descriptors.type() != CV_32F || (descriptors.cols != 64 && descriptors.cols != 128)) {
     throw InvalidArgument("turn_surf_descriptors: need CV_32F rows of 64 or 128 floats (SURF), got " +
-                          std::to_string(descriptors.cols) + " columns of type " + std::to_string(descriptors.type()));
+                          std::to_string(descriptors.cols) + " columns of " + cv::typeToString(descriptors.type()));
   }
   const int turns = ((quarter_turns % 4) + 4) % 4;
   const bool extended = descriptors.cols == 128;
