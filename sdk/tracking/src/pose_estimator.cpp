@@ -576,6 +576,17 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match(const std::vector<
                             max_distance);
 }
 
+PoseEstimator::GuidedPose PoseEstimator::guided_pose(const std::vector<cv::KeyPoint>& keypoints,
+                                                     const cv::Mat& descriptors, const RigidTransform& start,
+                                                     float max_distance, std::size_t min_matches) const {
+  GuidedPose g;
+  g.matches = guided_match(keypoints, descriptors, start, max_distance);
+  if (g.matches.size() < min_matches) return g;
+  correspondences(g.matches, keypoints, g.points, g.pixels);
+  g.pose = refine_pose(g.points, g.pixels, map_->camera, start, options_.ransac_threshold_px, options_.lm_iterations);
+  return g;
+}
+
 std::vector<PoseEstimator::Match> PoseEstimator::guided_match_radii(const std::vector<cv::KeyPoint>& keypoints,
                                                                    const cv::Mat& descriptors,
                                                                    const RigidTransform& cam_from_world,
@@ -1001,15 +1012,8 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     RefinedPose rival = refine_pose(r_points, r_pixels, map.camera, winner * motion,
                                   options_.ransac_threshold_px, options_.lm_iterations);
     if (static_cast<int>(rival.inliers.size()) < options_.seed_inliers) continue;
-    const std::vector<Match> guided = guided_match(keypoints, descriptors, rival.cam_from_world, max_distance);
-    if (guided.size() >= 4) {
-      std::vector<cv::Point3f> g_points;
-      std::vector<cv::Point2f> g_pixels;
-      correspondences(guided, keypoints, g_points, g_pixels);
-      RefinedPose g = refine_pose(g_points, g_pixels, map.camera, rival.cam_from_world,
-                                  options_.ransac_threshold_px, options_.lm_iterations);
-      if (g.inliers.size() > rival.inliers.size()) rival = std::move(g);
-    }
+    GuidedPose g = guided_pose(keypoints, descriptors, rival.cam_from_world, max_distance, 4);
+    if (g.pose.inliers.size() > rival.inliers.size()) rival = std::move(g.pose);
     // A rival that converged back onto the winner is the winner.
     const double moved = cv::norm(rival.cam_from_world.inverse().t - centre);
     if (rotation_angle_between(rival.cam_from_world.R, winner.R) < 1.0 * CV_PI / 180.0 && moved < bin) continue;
@@ -1255,20 +1259,14 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   }
   if (options_.guided_matching) {
     for (int round = 0; round < options_.guided_rounds; ++round) {
-      std::vector<Match> guided = guided_match(keypoints, descriptors, refined.cam_from_world, max_distance);
-      est.guided_matches = static_cast<int>(guided.size());
-      if (guided.size() < 4) break;
-      std::vector<cv::Point3f> g_points;
-      std::vector<cv::Point2f> g_pixels;
-      correspondences(guided, keypoints, g_points, g_pixels);
-      RefinedPose g = refine_pose(g_points, g_pixels, map_->camera, refined.cam_from_world,
-                                  options_.ransac_threshold_px, options_.lm_iterations);
+      GuidedPose g = guided_pose(keypoints, descriptors, refined.cam_from_world, max_distance, 4);
+      est.guided_matches = static_cast<int>(g.matches.size());
       // Keep the guided result only when it has more support than the pose it started from.
-      if (g.inliers.size() <= refined.inliers.size()) break;
-      refined = std::move(g);
-      points = std::move(g_points);
-      pixels = std::move(g_pixels);
-      final_matches = std::move(guided);
+      if (g.pose.inliers.size() <= refined.inliers.size()) break;
+      refined = std::move(g.pose);
+      points = std::move(g.points);
+      pixels = std::move(g.pixels);
+      final_matches = std::move(g.matches);
       est.matches = std::max(est.matches, static_cast<int>(final_matches.size()));
       if (trace) trace->guided_kept = true;
     }
@@ -1320,33 +1318,28 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // true pose, 157 of 217). It is finished as a pose of its own, as strictly as one from
     // clustered candidates, and with no further swap: kept only if it then stands on its own.
     if (rival && may_swap && options_.rival_swap && rival->margin() <= -options_.rival_sigmas) {
-      const std::vector<Match> guided = guided_match(keypoints, descriptors, rival->cam_from_world, max_distance);
-      if (static_cast<int>(guided.size()) >= options_.min_inliers) {
-        std::vector<cv::Point3f> s_points;
-        std::vector<cv::Point2f> s_pixels;
-        correspondences(guided, keypoints, s_points, s_pixels);
-        RefinedPose s = refine_pose(s_points, s_pixels, map_->camera, rival->cam_from_world,
-                                    options_.ransac_threshold_px, options_.lm_iterations);
-        if (!s.inliers.empty()) {
-          // Its own trace, kept only with the pose: a refused swap leaves the winner's as it was.
-          std::optional<PoseTrace> swap_trace;
-          if (trace) swap_trace = *trace;
-          PoseEstimate swapped =
-              finish_pose(keypoints, descriptors, rival_candidates, std::move(s), guided, std::move(s_points),
-                          std::move(s_pixels), est, swap_trace ? &*swap_trace : nullptr, timer, true, false);
-          // The pose that replaces a refuted one must itself lead its own best rival (seed 5
-          // of the rig-a warps: a winner 44 deg off, refuted by a rival 97 deg off, whose
-          // refinement then stood 1.3 sigmas behind a rival of its own). With no rival found
-          // (both counts 0) nothing says it leads, and the frame keeps the refusal.
-          const bool leads = swapped.winner_only > swapped.rival_only;
-          if (swapped.cam_from_world && leads) {
-            swapped.rival_swapped = true;
-            if (trace) {
-              *trace = std::move(*swap_trace);
-              trace->rival_swapped = true;
-            }
-            return swapped;
+      GuidedPose s = guided_pose(keypoints, descriptors, rival->cam_from_world, max_distance,
+                                 static_cast<std::size_t>(options_.min_inliers));
+      if (!s.pose.inliers.empty()) {
+        // Its own trace, kept only with the pose: a refused swap leaves the winner's as it was.
+        std::optional<PoseTrace> swap_trace;
+        if (trace) swap_trace = *trace;
+        PoseEstimate swapped =
+            finish_pose(keypoints, descriptors, rival_candidates, std::move(s.pose), std::move(s.matches),
+                        std::move(s.points), std::move(s.pixels), est, swap_trace ? &*swap_trace : nullptr, timer,
+                        true, false);
+        // The pose that replaces a refuted one must itself lead its own best rival (seed 5 of the
+        // rig-a warps: a winner 44 deg off, refuted by a rival 97 deg off, whose refinement then
+        // stood 1.3 sigmas behind a rival of its own). With no rival found (both counts 0)
+        // nothing says it leads, and the frame keeps the refusal.
+        const bool leads = swapped.winner_only > swapped.rival_only;
+        if (swapped.cam_from_world && leads) {
+          swapped.rival_swapped = true;
+          if (trace) {
+            *trace = std::move(*swap_trace);
+            trace->rival_swapped = true;
           }
+          return swapped;
         }
       }
     }

@@ -235,8 +235,9 @@ struct LossCounts {
   std::map<std::string, int> reasons;
 };
 
-void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::Feature2D& detector,
-                    const cv::Mat& frame, const RigidTransform& truth, LossCounts& c) {
+// `turned`: the map's descriptors at 0, 1, 2, 3 quarter turns (turn_surf_descriptors).
+void diagnose_frame(const SurfaceMap& map, const std::vector<cv::Mat>& turned, const PoseEstimator& estimator,
+                    cv::Feature2D& detector, const cv::Mat& frame, const RigidTransform& truth, LossCounts& c) {
   cv::Mat grey;
   cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
   std::vector<cv::KeyPoint> kps;
@@ -247,13 +248,6 @@ void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::F
                     truth_px);
   auto correct = [&](int frame_i, int map_j) { return cv::norm(kps[frame_i].pt - truth_px[map_j]) <= kHitPx; };
   ++c.frames;
-  std::vector<cv::Mat> turned;
-  for (int q = 0; q < 4; ++q) turned.push_back(turn_surf_descriptors(map.descriptors, q));
-  auto turned_distance = [&](int frame_i, int map_j) {
-    double best = 1e30;
-    for (const cv::Mat& t : turned) best = std::min(best, cv::norm(desc.row(frame_i), t.row(map_j), cv::NORM_L2));
-    return best;
-  };
   std::vector<double> turns;  // frame angle - map angle of the right pairs, degrees
   for (std::size_t j = 0; j < map.points.size(); ++j) {
     int hit = -1, hit_sign = -1;
@@ -265,24 +259,28 @@ void diagnose_frame(const SurfaceMap& map, const PoseEstimator& estimator, cv::F
     if (hit >= 0) ++c.potential;
     if (hit_sign < 0) continue;
     ++c.potential_sign;
-    // Rank of the right map point among the same-sign map points for that frame keypoint.
-    const double d = cv::norm(desc.row(hit_sign), map.descriptors.row(static_cast<int>(j)), cv::NORM_L2);
-    int rank = 0;
+    // Rank of the right map point among the same-sign map points for that frame keypoint, with
+    // the map descriptors as they are and at their best quarter turn.
+    auto distances = [&](int k) {
+      const double as_is = cv::norm(desc.row(hit_sign), turned[0].row(k), cv::NORM_L2);
+      double best = as_is;
+      for (std::size_t q = 1; q < turned.size(); ++q)
+        best = std::min(best, cv::norm(desc.row(hit_sign), turned[q].row(k), cv::NORM_L2));
+      return std::make_pair(as_is, best);
+    };
+    const auto [d, dt] = distances(static_cast<int>(j));
+    int rank = 0, rank_t = 0;
     for (std::size_t k = 0; k < map.points.size(); ++k) {
       if (k == j || (map.keypoints[k].class_id > 0) != (kps[hit_sign].class_id > 0)) continue;
-      if (cv::norm(desc.row(hit_sign), map.descriptors.row(static_cast<int>(k)), cv::NORM_L2) < d) ++rank;
+      const auto [dk, dkt] = distances(static_cast<int>(k));
+      rank += dk < d;
+      rank_t += dkt < dt;
     }
     if (rank == 0) ++c.rank0;
     if (rank < 5) ++c.rank_lt5;
-    turns.push_back(std::fmod(kps[hit_sign].angle - map.keypoints[j].angle + 720.0, 360.0));
-    const double dt = turned_distance(hit_sign, static_cast<int>(j));
-    int rank_t = 0;
-    for (std::size_t k = 0; k < map.points.size(); ++k) {
-      if (k == j || (map.keypoints[k].class_id > 0) != (kps[hit_sign].class_id > 0)) continue;
-      if (turned_distance(hit_sign, static_cast<int>(k)) < dt) ++rank_t;
-    }
     c.rank0_turned += rank_t == 0;
     c.rank_lt5_turned += rank_t < 5;
+    turns.push_back(std::fmod(kps[hit_sign].angle - map.keypoints[j].angle + 720.0, 360.0));
   }
   {
     // The most common difference in 15 deg bins; a pair a quarter turn (+-20 deg) from it is off.
@@ -505,6 +503,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     const SessionOptions options = eval_options();
     cv::Ptr<Surf> detector = Surf::create(options.frame_features);
     const PoseEstimator estimator(session.map(), detector->defaultNorm(), options.tracker.pose);
+    std::vector<cv::Mat> turned;  // for --diagnose
+    for (int q = 0; q < 4 && g_diagnose; ++q) turned.push_back(turn_surf_descriptors(session.map().descriptors, q));
     LossCounts losses;
     int half = 0, posed_half = 0, gross = 0, posed = 0;
     std::vector<double> rot, trans;
@@ -556,7 +556,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         }
       }
       if (in_view >= 0.5) {
-        if (g_diagnose) diagnose_frame(session.map(), estimator, *detector, frame, truth, losses);
+        if (g_diagnose) diagnose_frame(session.map(), turned, estimator, *detector, frame, truth, losses);
         ++half;
         if (r.has_pose()) {
           ++posed_half;

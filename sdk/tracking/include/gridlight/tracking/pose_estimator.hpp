@@ -337,6 +337,16 @@ class PoseEstimator {
                                       const RigidTransform& cam_from_world) const;
   std::vector<Match> guided_match(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                   const RigidTransform& cam_from_world, float max_distance) const;
+  // Guided matching from `start` and the pose refined on its matches (points / pixels parallel to
+  // them); with fewer than `min_matches` matches nothing is refined (no pose inliers).
+  struct GuidedPose {
+    std::vector<Match> matches;
+    std::vector<cv::Point3f> points;
+    std::vector<cv::Point2f> pixels;
+    RefinedPose pose;
+  };
+  GuidedPose guided_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                         const RigidTransform& start, float max_distance, std::size_t min_matches) const;
   // The map points and frame keypoint positions of `matches`, in their order.
   void correspondences(const std::vector<Match>& matches, const std::vector<cv::KeyPoint>& keypoints,
                        std::vector<cv::Point3f>& points, std::vector<cv::Point2f>& pixels) const;
