@@ -15,11 +15,13 @@ gridlight_add_library(gridlight_tracking
                opencv_core opencv_features2d
   PRIVATE_LINKS opencv_imgproc opencv_imgcodecs opencv_calib3d opencv_video opencv_flann)
 
-# Synthetic sequences with ground truth (virtual rig), shared by the tests and the evaluation.
-add_library(gridlight_tracking_synthetic STATIC testing/synthetic_sequences.cpp testing/sequence_evaluation.cpp)
+# Synthetic sequences with ground truth (virtual rig) and real frames under a pure rotation, shared
+# by the tests and the evaluations.
+add_library(gridlight_tracking_synthetic STATIC testing/synthetic_sequences.cpp testing/sequence_evaluation.cpp
+            testing/rotated_view.cpp)
 target_include_directories(gridlight_tracking_synthetic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/testing)
 target_link_libraries(gridlight_tracking_synthetic PUBLIC gridlight_tracking gridlight_sim gridlight_structured_light
-                      PRIVATE opencv_imgproc)
+                      PRIVATE opencv_imgproc opencv_calib3d)
 gridlight_set_warnings(gridlight_tracking_synthetic)
 
 # Full synthetic evaluation: 300 frames per sequence, 5,000 noise frames; prints the table.
@@ -40,8 +42,8 @@ gridlight_add_test(tracking_sequence_test
 
 # Real-data evaluation on procam/rig-a (pure rotation warps; board pairs), through the scanner.
 add_executable(gridlight_track_rig_a_eval tools/track_rig_a_eval.cpp)
-target_link_libraries(gridlight_track_rig_a_eval PRIVATE gridlight_tracking gridlight_calibration
-                      opencv_imgcodecs opencv_imgproc opencv_calib3d)
+target_link_libraries(gridlight_track_rig_a_eval PRIVATE gridlight_tracking gridlight_tracking_synthetic
+                      gridlight_calibration opencv_imgcodecs opencv_imgproc opencv_calib3d)
 target_compile_definitions(gridlight_track_rig_a_eval PRIVATE GRIDLIGHT_DATA_DIR="${GRIDLIGHT_DATA_DIR}")
 gridlight_set_warnings(gridlight_track_rig_a_eval)
 

@@ -81,6 +81,8 @@ void PoseEstimatorOptions::check() const {
   }
   if (!(cluster_distinct_px > 0)) throw InvalidArgument("pose: cluster_distinct_px must be > 0");
   if (!(cluster_rival_sigmas >= 0)) throw InvalidArgument("pose: cluster_rival_sigmas must be >= 0");
+  if (!(strict_max_position_sigma_percent >= 0))
+    throw InvalidArgument("pose: strict_max_position_sigma_percent must be >= 0");
   if (!(cluster_min_explained_fraction >= 0 && cluster_min_explained_fraction <= 1)) {
     throw InvalidArgument("pose: cluster_min_explained_fraction must be in [0, 1]");
   }
@@ -1280,6 +1282,10 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   }
   if (est.reason == TrackingReason::kNone) {
     est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera, options_);
+  }
+  if (est.reason == TrackingReason::kNone && strict_rivals && options_.strict_max_position_sigma_percent > 0 &&
+      !(pose_sigma(refined, points, map_->camera).position_percent <= options_.strict_max_position_sigma_percent)) {
+    est.reason = TrackingReason::kAmbiguousPose;
   }
   if (est.reason == TrackingReason::kNone && options_.rival_sigmas > 0) {
     std::vector<uchar> own_flags;

@@ -171,12 +171,23 @@ TEST(ClusterSeed, ASeedOfMinInliersIsAPoseWhereGuidedGrowthCannotReachItsCount) 
   }
   ASSERT_GE(keypoints.size(), 20u);
   ASSERT_LT(keypoints.size(), 28u);
-  const PoseEstimate est = PoseEstimator(map, cv::NORM_L2).estimate(keypoints, descriptors);
+  // A corner of the pattern conditions the pose poorly (~1.5 % predicted position sigma): here
+  // without the tighter limit that poses from clustered candidates face by default.
+  PoseEstimatorOptions loose;
+  loose.strict_max_position_sigma_percent = 0;
+  const PoseEstimate est = PoseEstimator(map, cv::NORM_L2, loose).estimate(keypoints, descriptors);
   ASSERT_TRUE(est.cam_from_world.has_value()) << to_string(est.reason) << ", " << keypoints.size() << " keypoints";
   EXPECT_TRUE(est.cluster_seed_kept);
   EXPECT_GE(est.inliers, PoseEstimatorOptions{}.min_inliers);
   EXPECT_LT(est.inliers, PoseEstimatorOptions{}.weak_min_inliers);
   EXPECT_LT(angle_deg(*est.cam_from_world, truth), 0.5);
+
+  // With the defaults the same pose is refused: it stood on no ratio test, and the 5 % line is
+  // not 4 predicted sigmas away.
+  ASSERT_GT(est.sigma.position_percent, PoseEstimatorOptions{}.strict_max_position_sigma_percent);
+  const PoseEstimate strict = PoseEstimator(map, cv::NORM_L2).estimate(keypoints, descriptors);
+  EXPECT_FALSE(strict.cam_from_world.has_value());
+  EXPECT_EQ(strict.reason, TrackingReason::kAmbiguousPose);
 }
 
 TEST(ClusterSeed, NoiseKeypointsGetNoPose) {
@@ -213,6 +224,7 @@ TEST(ClusterSeed, OptionsAreChecked) {
   bad([](PoseEstimatorOptions& o) { o.cluster_support_ratio = 0; });
   bad([](PoseEstimatorOptions& o) { o.cluster_min_explained_fraction = 1.5; });
   bad([](PoseEstimatorOptions& o) { o.cluster_rival_sigmas = -1; });
+  bad([](PoseEstimatorOptions& o) { o.strict_max_position_sigma_percent = -1; });
   PoseEstimatorOptions without;
   without.cluster_seed = false;
   without.candidate_k = 0;

@@ -13,6 +13,7 @@
 #include "gridlight/calibration/rig_file.hpp"
 #include "gridlight/core/error.hpp"
 #include "gridlight/tracking/session.hpp"
+#include "rotated_view.hpp"
 #include "synthetic_sequences.hpp"
 
 namespace gridlight {
@@ -187,6 +188,47 @@ TEST(Session, ARivalFarAheadOfTheWinnerIsThePose) {
   EXPECT_LT(cv::norm(swapped.cam_from_world->inverse().t - truth.inverse().t), 0.03 * cv::norm(truth.t));
   // Its own best rival (the alias it replaced, or another) is behind it now.
   EXPECT_GT(swapped.evidence_explained, swapped.rival_explained);
+}
+
+// A pose from clustered candidates stood on no ratio-test majority, so its conditioning is held
+// to strict_max_position_sigma_percent. Rig-a view 01 turned by yaw -9.46, pitch 8.51, roll 60.39
+// deg (warp 57 of seed 2 in gridlight_track_rig_a_eval), 36 % of the reference in view: a
+// clustered seed grows to ~41 nearly all right inliers in the top third of the image, whose pose
+// is 4.4 deg / 7.5 % off (a gross error) at a predicted position sigma of ~1.7 %, under the 2 %
+// every pose faces.
+TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const double deg = CV_PI / 180.0;
+  const cv::Matx33d R = tracking_testing::rotation_from_yaw_pitch_roll(-9.46397 * deg, 8.50882 * deg, 60.3935 * deg);
+  double in_view = 0;
+  const cv::Mat frame = tracking_testing::rotate_view(cv::imread(dir + "lightGrid01.png"), rig.camera, R, &in_view);
+  EXPECT_NEAR(in_view, 0.36, 0.01);
+  double distance = 0;  // the median depth of the map points, as the evaluation's
+  auto track = [&](double strict_sigma) {
+    SessionOptions o;
+    o.tracker.independent = true;
+    o.tracker.pose.strict_max_position_sigma_percent = strict_sigma;
+    Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
+    s.scan(cv::imread(dir + "colorGrid01.png"), cv::imread(dir + "lightGrid01.png"));
+    std::vector<double> z;
+    for (const cv::Point3f& p : s.map().points) z.push_back(p.z);
+    std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+    distance = z[z.size() / 2];
+    return s.track(frame);
+  };
+  const FrameResult loose = track(0.0);
+  ASSERT_TRUE(loose.has_pose()) << to_string(loose.reason);
+  EXPECT_TRUE(loose.cluster_seed_kept);
+  const double position_percent = 100.0 * cv::norm(loose.cam_from_world->inverse().t) / distance;
+  EXPECT_GT(position_percent, 5.0) << "no longer the gross pose this test is about";
+  EXPECT_GT(loose.sigma.position_percent, 1.25);
+  EXPECT_LE(loose.sigma.position_percent, 2.0);
+
+  const FrameResult strict = track(PoseEstimatorOptions{}.strict_max_position_sigma_percent);
+  EXPECT_FALSE(strict.has_pose());
+  EXPECT_EQ(strict.reason, TrackingReason::kAmbiguousPose);
 }
 
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh

@@ -34,6 +34,10 @@
 //   --rival-swap 0|1  PoseEstimatorOptions::rival_swap.
 //   --weak-strict 0|1  PoseEstimatorOptions::weak_seed_strict_rivals.
 //   --quarter-turns 0|1  PoseEstimatorOptions::quarter_turns.
+//   --max-pos-sigma P, --max-rot-sigma D, --strict-pos-sigma P  PoseEstimatorOptions::
+//                 max_position_sigma_percent, max_rotation_sigma_deg, strict_max_position_sigma_percent.
+//   --map-hessian H, --frame-hessian H, --frame-cap N  the SURF thresholds of the map and the
+//                 frames, the frames' keypoint cap (SessionOptions::map_features, frame_features).
 //   --evidence 1|2  per frame that passes the verdict (pairs: all; rotation: gross, refused or with
 //                 a rival explaining half as much), the map points the pose and its best rival
 //                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
@@ -64,6 +68,7 @@
 #include "gridlight/features/surf.hpp"
 #include "gridlight/tracking/pose_estimator.hpp"
 #include "gridlight/tracking/session.hpp"
+#include "rotated_view.hpp"
 
 using namespace gridlight;
 
@@ -86,7 +91,7 @@ int g_cluster = -1, g_cluster_peaks = -1, g_cluster_iterations = -1, g_cluster_i
 double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1, g_cluster_support = -1, g_cluster_explained = -1,
        g_cluster_rival = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
-double g_colocated_px = -1, g_max_sigma = -1, g_ext_gap = -1;
+double g_colocated_px = -1, g_max_sigma = -1, g_max_rot_sigma = -1, g_strict_sigma = -1, g_ext_gap = -1;
 
 SessionOptions eval_options() {
   SessionOptions o;
@@ -102,6 +107,8 @@ SessionOptions eval_options() {
   if (g_support_inliers > 0) o.tracker.pose.min_support_inliers = g_support_inliers;
   if (g_colocated_px >= 0) o.tracker.pose.colocated_px = g_colocated_px;
   if (g_max_sigma >= 0) o.tracker.pose.max_position_sigma_percent = g_max_sigma;
+  if (g_max_rot_sigma >= 0) o.tracker.pose.max_rotation_sigma_deg = g_max_rot_sigma;
+  if (g_strict_sigma >= 0) o.tracker.pose.strict_max_position_sigma_percent = g_strict_sigma;
   if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
   if (g_refined_fraction >= 0) o.tracker.pose.min_refined_fraction = g_refined_fraction;
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
@@ -159,43 +166,6 @@ double median(std::vector<double> v) {
   if (v.empty()) return NAN;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
-}
-
-// The frame a camera turned by R (new_from_old) about its centre would see. `in_view` gets the
-// fraction of the new frame's pixels that come from inside the original frame.
-cv::Mat rotate_view(const cv::Mat& image, const CameraIntrinsics& cam, const cv::Matx33d& R, double* in_view) {
-  const int w = image.cols, h = image.rows;
-  std::vector<cv::Point2f> pixels;
-  pixels.reserve(static_cast<std::size_t>(w) * h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) pixels.emplace_back(static_cast<float>(x), static_cast<float>(y));
-  std::vector<cv::Point2f> normalized;
-  const cv::Mat K(cam.K());
-  // Iterative undistortion; the default 5 iterations are too loose near the corners.
-  cv::undistortPoints(pixels, normalized, K, cam.distortion_mat(), cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-10));
-  std::vector<cv::Point3f> rays(normalized.size());
-  const cv::Matx33d Rt = R.t();
-  std::vector<uchar> front(normalized.size());
-  for (std::size_t i = 0; i < normalized.size(); ++i) {
-    const cv::Vec3d r = Rt * cv::Vec3d(normalized[i].x, normalized[i].y, 1.0);
-    front[i] = r[2] > 0.1;
-    rays[i] = front[i] ? cv::Point3f(r[0] / r[2], r[1] / r[2], 1.0f) : cv::Point3f(0, 0, 1);
-  }
-  std::vector<cv::Point2f> source;
-  cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, cam.distortion_mat(), source);
-  cv::Mat map(h, w, CV_32FC2);
-  int inside = 0;
-  for (int i = 0; i < w * h; ++i) {
-    cv::Point2f s = front[i] ? source[i] : cv::Point2f(-1e4f, -1e4f);
-    if (s.x >= 0 && s.y >= 0 && s.x <= w - 1 && s.y <= h - 1) ++inside;
-    else s = cv::Point2f(-1e4f, -1e4f);
-    map.at<cv::Vec2f>(i / w, i % w) = cv::Vec2f(s.x, s.y);
-  }
-  *in_view = static_cast<double>(inside) / (w * h);
-  cv::Mat out;
-  cv::remap(image, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  return out;
 }
 
 struct Error {
@@ -512,10 +482,9 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     for (int k = 0; k < per_view; ++k) {
       const double yaw = rng.uniform(-12.0, 12.0) * kDeg, pitch = rng.uniform(-12.0, 12.0) * kDeg;
       const double roll = rng.uniform(-180.0, 180.0) * kDeg;
-      const cv::Matx33d R = rotation_from_rodrigues({0, 0, roll}) * rotation_from_rodrigues({pitch, 0, 0}) *
-                            rotation_from_rodrigues({0, yaw, 0});
+      const cv::Matx33d R = tracking_testing::rotation_from_yaw_pitch_roll(yaw, pitch, roll);
       double in_view = 0;
-      const cv::Mat frame = rotate_view(white, rig.camera, R, &in_view);
+      const cv::Mat frame = tracking_testing::rotate_view(white, rig.camera, R, &in_view);
       const double cpu_start = thread_cpu_ms();
       const FrameResult r = session.track(frame);
       track_cpu_ms.push_back(thread_cpu_ms() - cpu_start);
@@ -702,6 +671,8 @@ int main(int argc, char** argv) {
     else if (a == "--seed-inliers") g_seed_inliers = std::atoi(v.c_str());
     else if (a == "--min-inliers") g_min_inliers = std::atoi(v.c_str());
     else if (a == "--max-pos-sigma") g_max_sigma = std::atof(v.c_str());
+    else if (a == "--max-rot-sigma") g_max_rot_sigma = std::atof(v.c_str());
+    else if (a == "--strict-pos-sigma") g_strict_sigma = std::atof(v.c_str());
     else if (a == "--colocated-px") g_colocated_px = std::atof(v.c_str());
     else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
     else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;

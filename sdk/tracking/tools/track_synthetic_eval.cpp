@@ -12,7 +12,8 @@
 // --smooth-velocity-gain B, --smooth-follow S set its options); each line then also gives the
 // jitter, the error of the frame-to-frame motion, to compare with the unsmoothed sessions.
 //                                  [--dump DIR] [--csv FILE] [--scene SCENE.yml]
-//                                  [--max-pos-sigma PERCENT] [--frame-hessian H] [--map-hessian H]
+//                                  [--max-pos-sigma PERCENT] [--max-rot-sigma DEG]
+//                                  [--strict-pos-sigma PERCENT] [--frame-hessian H] [--map-hessian H]
 //                                  [--frame-cap N] [--coverage STEP] [--growth 0|1] [--cluster 0|1]
 // --growth 1 turns on TrackerOptions::growth (map growth from keyframes) in every session.
 // --cluster 0 turns off PoseEstimatorOptions::cluster_seed (seeds from clustered candidates).
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
   PoseSmoothingOptions smooth;
   std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner", scene_file;
   double max_pos_sigma = -1;  // < 0: the default of PoseEstimatorOptions
+  double max_rot_sigma = -1, strict_pos_sigma = -1;
   double frame_hessian = -1, map_hessian = -1;  // < 0: SessionOptions' defaults
   int frame_cap = -1;
   int coverage_step = 0;
@@ -72,6 +74,8 @@ int main(int argc, char** argv) {
     else if (a == "--map") map = v;
     else if (a == "--scene") scene_file = v;
     else if (a == "--max-pos-sigma") max_pos_sigma = std::atof(v.c_str());
+    else if (a == "--max-rot-sigma") max_rot_sigma = std::atof(v.c_str());
+    else if (a == "--strict-pos-sigma") strict_pos_sigma = std::atof(v.c_str());
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
     else if (a == "--frame-hessian") frame_hessian = std::atof(v.c_str());
@@ -126,6 +130,8 @@ int main(int argc, char** argv) {
     options.map.extension_gap_spacings = ext_gap;
     options.map.extension_radius_spacings = ext_radius;
     if (max_pos_sigma >= 0) options.tracker.pose.max_position_sigma_percent = max_pos_sigma;
+    if (max_rot_sigma >= 0) options.tracker.pose.max_rotation_sigma_deg = max_rot_sigma;
+    if (strict_pos_sigma >= 0) options.tracker.pose.strict_max_position_sigma_percent = strict_pos_sigma;
     if (frame_hessian >= 0) options.frame_features.hessian_threshold = frame_hessian;
     if (map_hessian >= 0) options.map_features.hessian_threshold = map_hessian;
     if (frame_cap >= 0) options.frame_features.max_keypoints = frame_cap;

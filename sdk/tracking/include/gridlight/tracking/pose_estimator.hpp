@@ -211,6 +211,12 @@ struct PoseEstimatorOptions {
   // fewer ratio-test inliers than a pose needs (rig-a hold-out warp: a weak-seed pose shifted by
   // whole squares, 9 % off, was 3.8 sigmas behind its rival).
   bool weak_seed_strict_rivals = true;
+  // The same poses (clustered candidates, weak seeds, swapped rivals: none stood on a ratio-test
+  // majority) must also be better conditioned than max_position_sigma_percent asks: the 5 %
+  // gross-error line at least 4 predicted sigmas away, else kAmbiguousPose; 0 = off. On the rig-a
+  // warps every gross pose that was not an alias came from these paths: nearly all inliers right
+  // but bunched in a third of the image, 1.43-1.94 % predicted sigma, 3-49 deg off.
+  double strict_max_position_sigma_percent = 1.25;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
   // projection) are counted; when they favour the rival by this many standard deviations of an
@@ -374,7 +380,8 @@ class PoseEstimator {
                                  const std::vector<Match>& candidates, int* clusters_tried,
                                  TrackingReason* refusal) const;
   // Steps 3b-4 on a pose that has its support (refined on `final_matches`, parallel to
-  // points/pixels); `strict_rivals`: its rivals are judged at cluster_rival_sigmas (a pose from
+  // points/pixels); `strict_rivals`: its rivals are judged at cluster_rival_sigmas and its conditioning at
+  // strict_max_position_sigma_percent (a pose from
   // step 2d, 2c or a swap); `may_swap`: a rival far ahead may take its place (rival_swap).
   PoseEstimate finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                            const std::vector<Match>& rival_candidates, RefinedPose refined,
