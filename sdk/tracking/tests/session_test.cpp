@@ -61,6 +61,18 @@ RigidTransform rig_a_board_to_cam(const std::string& dir, int view) {
   return RigidTransform::from_rodrigues(cv::Vec3d(r.reshape(1, 3)), cv::Vec3d(t.reshape(1, 3)));
 }
 
+// A session on rig-a (calibration.yml, the cropped 1920x1440 pattern) that treats every frame on
+// its own and has scanned view `view` (colorGridNN.png, lightGridNN.png as the reference).
+std::unique_ptr<Session> rig_a_session(const std::string& dir, const RigCalibration& rig, int view,
+                                       const PoseEstimatorOptions& pose) {
+  SessionOptions o;
+  o.tracker.independent = true;
+  o.tracker.pose = pose;
+  auto s = std::make_unique<Session>(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
+  s->scan(cv::imread(dir + cv::format("colorGrid%02d.png", view)), cv::imread(dir + cv::format("lightGrid%02d.png", view)));
+  return s;
+}
+
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
 // frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
 // the identity. (The synthetic sequences anchor theirs on the Scanner's scan of the head scene.)
@@ -94,12 +106,9 @@ TEST(Session, RefusesTheCheckerboardsQuarterTurnAlias) {
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
   auto board_to_cam = [&](int view) { return rig_a_board_to_cam(dir, view); };
   auto track_pair = [&](int a, int b, double rival_sigmas) {
-    SessionOptions o;
-    o.tracker.independent = true;
-    o.tracker.pose.rival_sigmas = rival_sigmas;
-    Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
-    s.scan(cv::imread(dir + cv::format("colorGrid%02d.png", a)), cv::imread(dir + cv::format("lightGrid%02d.png", a)));
-    return s.track(cv::imread(dir + cv::format("lightGrid%02d.png", b)));
+    PoseEstimatorOptions pose;
+    pose.rival_sigmas = rival_sigmas;
+    return rig_a_session(dir, rig, a, pose)->track(cv::imread(dir + cv::format("lightGrid%02d.png", b)));
   };
   const RigidTransform truth_12 = board_to_cam(2) * board_to_cam(1).inverse();
   const FrameResult unchecked = track_pair(1, 2, 0.0);
@@ -127,14 +136,7 @@ TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
   auto board_to_cam = [&](int view) { return rig_a_board_to_cam(dir, view); };
-  auto session = [&](int a, const PoseEstimatorOptions& pose) {
-    SessionOptions o;
-    o.tracker.independent = true;
-    o.tracker.pose = pose;
-    auto s = std::make_unique<Session>(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
-    s->scan(cv::imread(dir + cv::format("colorGrid%02d.png", a)), cv::imread(dir + cv::format("lightGrid%02d.png", a)));
-    return s;
-  };
+  auto session = [&](int a, const PoseEstimatorOptions& pose) { return rig_a_session(dir, rig, a, pose); };
   const cv::Mat frame_2 = cv::imread(dir + "lightGrid02.png"), frame_1 = cv::imread(dir + "lightGrid01.png");
   PoseEstimatorOptions off;
   off.cluster_seed = false;
@@ -168,12 +170,9 @@ TEST(Session, ARivalFarAheadOfTheWinnerIsThePose) {
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
   auto track_7_8 = [&](bool swap) {
-    SessionOptions o;
-    o.tracker.independent = true;
-    o.tracker.pose.rival_swap = swap;
-    Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
-    s.scan(cv::imread(dir + "colorGrid07.png"), cv::imread(dir + "lightGrid07.png"));
-    return s.track(cv::imread(dir + "lightGrid08.png"));
+    PoseEstimatorOptions pose;
+    pose.rival_swap = swap;
+    return rig_a_session(dir, rig, 7, pose)->track(cv::imread(dir + "lightGrid08.png"));
   };
   const FrameResult refused = track_7_8(false);
   EXPECT_FALSE(refused.has_pose());
@@ -207,16 +206,14 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
   EXPECT_NEAR(in_view, 0.36, 0.01);
   double distance = 0;  // the median depth of the map points, as the evaluation's
   auto track = [&](double strict_sigma) {
-    SessionOptions o;
-    o.tracker.independent = true;
-    o.tracker.pose.strict_max_position_sigma_percent = strict_sigma;
-    Session s(rig, make_pattern(rig.projector.image_size, {1920, 1440}), o);
-    s.scan(cv::imread(dir + "colorGrid01.png"), cv::imread(dir + "lightGrid01.png"));
+    PoseEstimatorOptions pose;
+    pose.strict_max_position_sigma_percent = strict_sigma;
+    const std::unique_ptr<Session> s = rig_a_session(dir, rig, 1, pose);
     std::vector<double> z;
-    for (const cv::Point3f& p : s.map().points) z.push_back(p.z);
+    for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
     std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
     distance = z[z.size() / 2];
-    return s.track(frame);
+    return s->track(frame);
   };
   const FrameResult loose = track(0.0);
   ASSERT_TRUE(loose.has_pose()) << to_string(loose.reason);
