@@ -1250,7 +1250,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
                                         const std::vector<Match>& rival_candidates, RefinedPose refined,
                                         std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                                         std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
-                                        StageTimer& timer, bool strict_rivals, bool may_swap) const {
+                                        StageTimer& timer, bool strict, bool may_swap) const {
   // The descriptor cap of guided matching, the winner's and its rivals' (step 3d).
   float max_distance = 0;
   {
@@ -1283,8 +1283,10 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   if (est.reason == TrackingReason::kNone) {
     est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera, options_);
   }
-  if (est.reason == TrackingReason::kNone && strict_rivals && options_.strict_max_position_sigma_percent > 0 &&
-      !(pose_sigma(refined, points, map_->camera).position_percent <= options_.strict_max_position_sigma_percent)) {
+  // The pose is final from here on (the rivals only judge it, a swap returns its own estimate).
+  est.sigma = pose_sigma(refined, points, map_->camera);
+  if (est.reason == TrackingReason::kNone && strict && options_.strict_max_position_sigma_percent > 0 &&
+      !(est.sigma.position_percent <= options_.strict_max_position_sigma_percent)) {
     est.reason = TrackingReason::kAmbiguousPose;
   }
   if (est.reason == TrackingReason::kNone && options_.rival_sigmas > 0) {
@@ -1315,7 +1317,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     if (rival && rival->margin() <= -options_.rival_sigmas) est.reason = TrackingReason::kAmbiguousPose;
     // A pose from clustered candidates stood on no ratio test, so a rival ahead of it by fewer
     // sigmas refuses it (rig-a pair 3 -> 1: a quarter-turn alias 2.5 sigmas behind the true pose).
-    if (rival && strict_rivals && rival->margin() <= -options_.cluster_rival_sigmas) {
+    if (rival && strict && rival->margin() <= -options_.cluster_rival_sigmas) {
       est.reason = TrackingReason::kAmbiguousPose;
     }
     timer.lap(est.timings, "rivals");
@@ -1352,7 +1354,6 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.rms_px = refined.rms_px;
-  est.sigma = pose_sigma(refined, points, map_->camera);
   if (trace) {
     for (const Match& m : final_matches) trace->final_pairs.emplace_back(m.frame, m.map);
     trace->final_inliers = refined.inliers;

@@ -220,8 +220,8 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
   EXPECT_TRUE(loose.cluster_seed_kept);
   const double position_percent = 100.0 * cv::norm(loose.cam_from_world->inverse().t) / distance;
   EXPECT_GT(position_percent, 5.0) << "no longer the gross pose this test is about";
-  EXPECT_GT(loose.sigma.position_percent, 1.25);
-  EXPECT_LE(loose.sigma.position_percent, 2.0);
+  EXPECT_GT(loose.sigma.position_percent, PoseEstimatorOptions{}.strict_max_position_sigma_percent);
+  EXPECT_LE(loose.sigma.position_percent, PoseEstimatorOptions{}.max_position_sigma_percent);
 
   const FrameResult strict = track(PoseEstimatorOptions{}.strict_max_position_sigma_percent);
   EXPECT_FALSE(strict.has_pose());

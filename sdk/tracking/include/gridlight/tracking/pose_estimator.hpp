@@ -380,14 +380,14 @@ class PoseEstimator {
                                  const std::vector<Match>& candidates, int* clusters_tried,
                                  TrackingReason* refusal) const;
   // Steps 3b-4 on a pose that has its support (refined on `final_matches`, parallel to
-  // points/pixels); `strict_rivals`: its rivals are judged at cluster_rival_sigmas and its conditioning at
-  // strict_max_position_sigma_percent (a pose from
+  // points/pixels); `strict`: its rivals are judged at cluster_rival_sigmas and its conditioning
+  // at strict_max_position_sigma_percent (a pose from
   // step 2d, 2c or a swap); `may_swap`: a rival far ahead may take its place (rival_swap).
   PoseEstimate finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                            const std::vector<Match>& rival_candidates, RefinedPose refined,
                            std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                            std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
-                           StageTimer& timer, bool strict_rivals, bool may_swap) const;
+                           StageTimer& timer, bool strict, bool may_swap) const;
   struct Rival {
     RigidTransform cam_from_world;
     Evidence evidence;
