@@ -211,11 +211,12 @@ struct PoseEstimatorOptions {
   // fewer ratio-test inliers than a pose needs (rig-a hold-out warp: a weak-seed pose shifted by
   // whole squares, 9 % off, was 3.8 sigmas behind its rival).
   bool weak_seed_strict_rivals = true;
-  // The same poses (clustered candidates, weak seeds, swapped rivals: none stood on a ratio-test
-  // majority) must also be better conditioned than max_position_sigma_percent asks: the 5 %
-  // gross-error line at least 4 predicted sigmas away, else kAmbiguousPose; 0 = off. On the rig-a
-  // warps every gross pose that was not an alias came from these paths: nearly all inliers right
-  // but bunched in a third of the image, 1.43-1.94 % predicted sigma, 3-49 deg off.
+  // The poses held to cluster_rival_sigmas (clustered candidates, swapped rivals, and weak seeds
+  // while weak_seed_strict_rivals is on: none stood on a ratio-test majority) must also be better
+  // conditioned than max_position_sigma_percent asks: the 5 % gross-error line at least 4
+  // predicted sigmas away, else kAmbiguousPose; 0 = off. On the rig-a warps every gross pose that
+  // was not an alias came from these paths: nearly all inliers right but bunched in a third of
+  // the image, 1.43-1.94 % predicted sigma, 3-49 deg off.
   double strict_max_position_sigma_percent = 1.25;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
