@@ -127,7 +127,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   // 25 nodes was decoded at the shift along the epipolar lines that the lines cannot see.
   detail::split_at_colour_changes(vcurves, detail::classify_curve_colours(vcurves, pattern, true));
   detail::split_at_colour_changes(hcurves, detail::classify_curve_colours(hcurves, pattern, false));
-  const detail::GridTopology topo =
+  detail::GridTopology topo =
       detail::build_topology(vcurves, hcurves, frame.size(), options.fit_radius_px, options.max_spacing_ratio);
   result.counts.candidates = static_cast<int>(topo.crossings.size());
   timer.lap(result.timings, "crossings");
@@ -139,6 +139,12 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   const std::vector<float> vcentres = detail::classify_curve_colours(vcurves, pattern, true);
   const std::vector<float> hcentres = detail::classify_curve_colours(hcurves, pattern, false);
   timer.lap(result.timings, "colours");
+  if (rig && options.bridge_creases) {
+    detail::BridgeParams bp;
+    bp.fit_radius = options.fit_radius_px;
+    detail::bridge_broken_crossings(vcurves, hcurves, bp, topo.crossings);
+    timer.lap(result.timings, "creases");
+  }
 
   std::vector<int> expected_cols(pattern.visible_cols), expected_rows(pattern.visible_rows);
   for (int i = 0; i < pattern.visible_cols; ++i) expected_cols[i] = pattern.vertical_label(i);
@@ -200,9 +206,14 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   // Nodes; a (col, row) claimed by two crossings is ambiguous and dropped.
   std::vector<GridNode> nodes;
   std::vector<int> node_candidate;  // crossing each node came from (for the trace)
+  std::vector<char> node_four_arms;
   std::set<std::pair<int, int>> three_armed_keys;
   int undecoded = 0;
   if (trace) trace->candidates.assign(topo.crossings.size(), {});
+  auto epipolar_of = [&](const cv::Point2d& cam_px, const cv::Point2d& prj_px) {
+    return epipolar_distance(fundamental, undistort_pixels(rig->camera, {cam_px}).front(),
+                             undistort_pixels(rig->projector, {prj_px}).front());
+  };
   for (size_t k = 0; k < topo.crossings.size(); ++k) {
     const detail::Crossing& cr = topo.crossings[k];
     const detail::CurveIndex& ci = col_of[cr.v];
@@ -228,12 +239,21 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     node.prj_px = pattern.projector_pixel(node.col, node.row);
     node.confidence = std::min(ci.confidence, ri.confidence);
     node.amended = ci.amended || ri.amended;
-    if (options.require_four_arms && !cr.four_arms) {
+    bool four_arms = cr.four_arms;
+    // A crease's crossing: at the middle of the break when the label's epipolar line passes
+    // nearer there than at the end of the piece that found it.
+    if (rig && cr.bridged && epipolar_of(*cr.bridged, node.prj_px) < epipolar_of(cr.pos, node.prj_px)) {
+      node.cam_px = *cr.bridged;
+      if (trace) trace->candidates[k].pos = node.cam_px;
+      four_arms = true;
+    }
+    if (options.require_four_arms && !four_arms) {
       node.confidence *= 0.5;
       three_armed_keys.insert({node.row, node.col});
     }
     nodes.push_back(node);
     node_candidate.push_back(static_cast<int>(k));
+    node_four_arms.push_back(four_arms);
   }
   // Two claims of one (col, row) within a couple of pixels are the same crossing seen through two
   // overlapping pieces of a stripe: merged. Claims far apart contradict each other: dropped.
@@ -275,7 +295,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
       // With a rig, claims off their epipolar lines are the wrong ones: the others stand.
       std::vector<int> on_line;
       for (int k : group) {
-        const bool four_arms = !options.require_four_arms || topo.crossings[node_candidate[k]].four_arms;
+        const bool four_arms = !options.require_four_arms || node_four_arms[k];
         const double limit = four_arms ? options.max_epipolar_px : options.three_arm_max_epipolar_px;
         if (node_epipolar[k] <= limit) on_line.push_back(k);
         else set_fate(k, CandidateFate::kDuplicate);
@@ -347,6 +367,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     np.resolve_conflicts = options.propagation_conflicts;
     // The labels one stripe off must be clearly off the line, whatever limit the caller chose.
     np.min_alternative_px = 2.0 * options.max_epipolar_px;
+    np.lone_crossings = options.lone_crossings;
     const std::vector<detail::PropagatedLabel> added =
         detail::propagate_labels(vcurves, hcurves, topo.crossings, cross_u, prj_u, fundamental, expected_cols, expected_rows,
                                  np, label_col, label_row);
@@ -356,8 +377,9 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
       node.col = p.col;
       node.row = p.row;
       node.prj_px = pattern.projector_pixel(p.col, p.row);
-      // Not read from its own stripes' code: half the confidence of a coded node at best.
-      node.confidence = 0.125 * p.support;
+      // Not read from its own stripes' code: half the confidence of a coded node at best; a lone
+      // crossing's label (no neighbour proposed it) the lowest, as a stripe node's.
+      node.confidence = p.support > 0 ? 0.125 * p.support : 0.1;
       node.amended = true;
       node.epipolar_px = p.epipolar_px;
       unique.push_back(node);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 
 namespace gridlight::detail {
 namespace {
@@ -167,6 +168,82 @@ GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std:
   for (const auto& [ab, w] : vvotes) topo.vertical_links.push_back({ab.first, ab.second, w});
   for (const auto& [ab, w] : hvotes) topo.horizontal_links.push_back({ab.first, ab.second, w});
   return topo;
+}
+
+int bridge_broken_crossings(const std::vector<StripeCurve>& vertical, const std::vector<StripeCurve>& horizontal,
+                            const BridgeParams& params, std::vector<Crossing>& crossings) {
+  std::set<std::pair<int, int>> crossed;  // (v, h) of every crossing
+  for (const Crossing& cr : crossings) crossed.insert({cr.v, cr.h});
+  // Where curve `id` of `family` is broken at `along0`, the middle of the break in its own
+  // (along, across) coordinates: the gap within the curve, or the gap to a piece of the same
+  // colour continuing it (one that does not cross `other`, the other family's curve, already).
+  auto break_centre = [&](const std::vector<StripeCurve>& family, int id, bool is_vertical, int other, double along0,
+                          cv::Point2d& centre) {
+    const StripeCurve& curve = family[id];
+    auto lo = std::lower_bound(curve.samples.begin(), curve.samples.end(), static_cast<float>(along0),
+                               [](const StripeSample& s, float v) { return s.along < v; });
+    if (lo != curve.samples.begin() && lo != curve.samples.end()) {
+      const StripeSample& before = *(lo - 1);
+      const StripeSample& after = *lo;
+      if (after.along - before.along > params.max_gap_px || std::abs(after.across - before.across) > params.max_step_px)
+        return false;
+      centre = {0.5 * (before.along + after.along), 0.5 * (before.across + after.across)};
+      return true;
+    }
+    if (curve.label <= 0) return false;
+    const bool ends_after = lo == curve.samples.end();
+    const StripeSample& end = ends_after ? curve.samples.back() : curve.samples.front();
+    double best_step = params.max_step_px;
+    bool found = false;
+    for (size_t c = 0; c < family.size(); ++c) {
+      const StripeCurve& piece = family[c];
+      if (static_cast<int>(c) == id || piece.label != curve.label) continue;
+      if (crossed.count(is_vertical ? std::make_pair(static_cast<int>(c), other) : std::make_pair(other, static_cast<int>(c))))
+        continue;
+      const StripeSample& start = ends_after ? piece.samples.front() : piece.samples.back();
+      const double gap = ends_after ? start.along - end.along : end.along - start.along;
+      const double step = std::abs(start.across - end.across);
+      if (gap <= 0.0 || gap > params.max_gap_px || step > best_step) continue;
+      if ((start.along - along0) * (along0 - end.along) < 0.0) continue;  // the break holds the crossing
+      best_step = step, found = true;
+      centre = {0.5 * (end.along + start.along), 0.5 * (end.across + start.across)};
+    }
+    return found;
+  };
+  int bridged = 0;
+  for (Crossing& cr : crossings) {
+    if (cr.four_arms) continue;
+    const bool v_whole = has_both_arms(vertical[cr.v], cr.pos.y, params.fit_radius, 2);
+    const bool h_whole = has_both_arms(horizontal[cr.h], cr.pos.x, params.fit_radius, 2);
+    cv::Point2d v_centre, h_centre;  // frame coordinates (x, y)
+    if (!v_whole) {
+      cv::Point2d c;
+      if (!break_centre(vertical, cr.v, true, cr.h, cr.pos.y, c)) continue;
+      v_centre = {c.y, c.x};
+    }
+    if (!h_whole) {
+      cv::Point2d c;
+      if (!break_centre(horizontal, cr.h, false, cr.v, cr.pos.x, c)) continue;
+      h_centre = c;
+    }
+    // The node lies on a whole curve, and in the middle of a broken one's break.
+    cv::Point2d pos;
+    float across;
+    if (v_whole) {
+      if (!vertical[cr.v].across_at(static_cast<float>(h_centre.y), 0.0f, across)) continue;
+      pos = {across, h_centre.y};
+    } else if (h_whole) {
+      if (!horizontal[cr.h].across_at(static_cast<float>(v_centre.x), 0.0f, across)) continue;
+      pos = {v_centre.x, across};
+    } else {
+      if (cv::norm(v_centre - h_centre) > params.max_step_px) continue;
+      pos = 0.5 * (v_centre + h_centre);
+    }
+    if (cv::norm(pos - cr.pos) > params.max_step_px) continue;
+    cr.bridged = pos;
+    ++bridged;
+  }
+  return bridged;
 }
 
 }  // namespace gridlight::detail

@@ -59,108 +59,157 @@ std::vector<PropagatedLabel> propagate_labels(const std::vector<StripeCurve>& vc
   };
 
   std::vector<PropagatedLabel> out;
-  for (int round = 0; round < params.rounds; ++round) {
-    std::vector<PropagatedLabel> proposals;
-    for (int k = 0; k < n; ++k) {
-      if (label_col[k] >= 0 && label_row[k] >= 0) continue;
-      // (col, row) implied by each decoded neighbour.
-      std::pair<int, int> hyp[4];
-      int count = 0;
-      int side_of[4] = {0, 0, 0, 0};  // 0 west, 1 east, 2 north, 3 south
-      auto add = [&](int side, int other, int dc, int dr) {
-        if (other < 0 || label_col[other] < 0 || label_row[other] < 0) return;
-        side_of[count] = side;
-        hyp[count++] = {label_col[other] + dc, label_row[other] + dr};
-      };
-      add(0, nb[k].west, 1, 0);
-      add(1, nb[k].east, -1, 0);
-      add(2, nb[k].north, 0, 1);
-      add(3, nb[k].south, 0, -1);
-      if (count == 0) continue;
-      // Neighbours that disagree mean one of them (or the topology) is wrong here: no guess,
-      // unless three outvote one.
-      int best = 0, best_votes = 0;
-      for (int i = 0; i < count; ++i) {
-        const int votes = static_cast<int>(std::count(hyp, hyp + count, hyp[i]));
-        if (votes > best_votes) best_votes = votes, best = i;
-      }
-      if (best_votes < count && best_votes < 3) {
-        // Outvoted two to one: the epipolar line decides when it rules the minority out. At an
-        // occlusion edge the neighbour on the other surface proposes its own surface's label (the
-        // default scene's bunny against the backdrop: (20,10) beside (25,5), 5.6 px off the line).
-        if (best_votes < 2 || !params.arbitrate_disagreement) continue;
-        bool minority_off = true;
+  auto propagate_rounds = [&]() {
+    for (int round = 0; round < params.rounds; ++round) {
+      std::vector<PropagatedLabel> proposals;
+      for (int k = 0; k < n; ++k) {
+        if (label_col[k] >= 0 && label_row[k] >= 0) continue;
+        // (col, row) implied by each decoded neighbour.
+        std::pair<int, int> hyp[4];
+        int count = 0;
+        int side_of[4] = {0, 0, 0, 0};  // 0 west, 1 east, 2 north, 3 south
+        auto add = [&](int side, int other, int dc, int dr) {
+          if (other < 0 || label_col[other] < 0 || label_row[other] < 0) return;
+          side_of[count] = side;
+          hyp[count++] = {label_col[other] + dc, label_row[other] + dr};
+        };
+        add(0, nb[k].west, 1, 0);
+        add(1, nb[k].east, -1, 0);
+        add(2, nb[k].north, 0, 1);
+        add(3, nb[k].south, 0, -1);
+        if (count == 0) continue;
+        // Neighbours that disagree mean one of them (or the topology) is wrong here: no guess,
+        // unless three outvote one.
+        int best = 0, best_votes = 0;
         for (int i = 0; i < count; ++i) {
-          if (hyp[i] == hyp[best]) continue;
-          const auto [c2, r2] = hyp[i];
-          if (c2 >= 0 && c2 < cols && r2 >= 0 && r2 < rows && distance(k, c2, r2) < params.min_alternative_px)
-            minority_off = false;
+          const int votes = static_cast<int>(std::count(hyp, hyp + count, hyp[i]));
+          if (votes > best_votes) best_votes = votes, best = i;
         }
-        if (!minority_off) continue;
+        if (best_votes < count && best_votes < 3) {
+          // Outvoted two to one: the epipolar line decides when it rules the minority out. At an
+          // occlusion edge the neighbour on the other surface proposes its own surface's label (the
+          // default scene's bunny against the backdrop: (20,10) beside (25,5), 5.6 px off the line).
+          if (best_votes < 2 || !params.arbitrate_disagreement) continue;
+          bool minority_off = true;
+          for (int i = 0; i < count; ++i) {
+            if (hyp[i] == hyp[best]) continue;
+            const auto [c2, r2] = hyp[i];
+            if (c2 >= 0 && c2 < cols && r2 >= 0 && r2 < rows && distance(k, c2, r2) < params.min_alternative_px)
+              minority_off = false;
+          }
+          if (!minority_off) continue;
+        }
+        const auto [col, row] = hyp[best];
+        bool from[4] = {false, false, false, false};  // sides whose neighbour agrees
+        for (int i = 0; i < count; ++i)
+          if (hyp[i] == hyp[best]) from[side_of[i]] = true;
+        if (col < 0 || col >= cols || row < 0 || row >= rows) continue;
+        if (holder.count({col, row})) continue;
+        const double limit = crossings[k].four_arms ? params.max_epipolar_px : params.three_arm_max_epipolar_px;
+        const double d = distance(k, col, row);
+        if (d > limit) continue;
+        bool unique = true;
+        for (const auto& [dc, dr] : {std::pair<int, int>{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+          const int c2 = col + dc, r2 = row + dr;
+          if (c2 < 0 || c2 >= cols || r2 < 0 || r2 >= rows) continue;
+          if (distance(k, c2, r2) < params.min_alternative_px) unique = false;
+        }
+        if (!unique) continue;
+        // The crossing's own stripes must not both read as other colours: a neighbour across an
+        // occlusion edge proposes a label shifted along the epipolar line, which the line cannot
+        // see, but the De Bruijn colours of both families usually can. One misread stripe is
+        // allowed (that is often why it lost its index in the first place), except at a
+        // three-armed crossing with a single neighbour (a stripe end: where occlusion edges are;
+        // on rig-a view 10 such a label was wrong by a shift along the line); two only for a
+        // crossing between two agreeing neighbours on opposite sides, which the grid pins down.
+        const bool between = (from[0] && from[1]) || (from[2] && from[3]);
+        const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
+        const int mismatches = (vl >= 0 && vl != expected_cols[col]) + (hl >= 0 && hl != expected_rows[row]);
+        if (!between && (mismatches > 1 || (mismatches == 1 && best_votes < 2 && !crossings[k].four_arms))) continue;
+        proposals.push_back({k, col, row, best_votes, d, mismatches});
       }
-      const auto [col, row] = hyp[best];
-      bool from[4] = {false, false, false, false};  // sides whose neighbour agrees
-      for (int i = 0; i < count; ++i)
-        if (hyp[i] == hyp[best]) from[side_of[i]] = true;
-      if (col < 0 || col >= cols || row < 0 || row >= rows) continue;
-      if (holder.count({col, row})) continue;
-      const double limit = crossings[k].four_arms ? params.max_epipolar_px : params.three_arm_max_epipolar_px;
-      const double d = distance(k, col, row);
-      if (d > limit) continue;
-      bool unique = true;
-      for (const auto& [dc, dr] : {std::pair<int, int>{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
-        const int c2 = col + dc, r2 = row + dr;
-        if (c2 < 0 || c2 >= cols || r2 < 0 || r2 >= rows) continue;
-        if (distance(k, c2, r2) < params.min_alternative_px) unique = false;
+      if (proposals.empty()) break;
+      // Two crossings proposing one label in the same round. A projector node on an occluding
+      // edge lights both surfaces, a piece of its crossing on each, both on the node's epipolar
+      // line with neighbours that agree (the default scene's node (31,5) on the bunny's rim and on
+      // the backdrop 150 px away): either piece is the node, and dropping both lost it. So the
+      // better supported proposal takes the label; a tie only between well-supported proposals
+      // whose colours agree, by the epipolar line; anything else stays unlabelled.
+      std::map<std::pair<int, int>, std::vector<int>> claims;
+      for (int i = 0; i < static_cast<int>(proposals.size()); ++i)
+        claims[{proposals[i].col, proposals[i].row}].push_back(i);
+      auto wins = [&](int i) {
+        const PropagatedLabel& p = proposals[i];
+        for (int j : claims[{p.col, p.row}]) {
+          if (j == i) continue;
+          const PropagatedLabel& q = proposals[j];
+          if (!params.resolve_conflicts || q.support > p.support) return false;
+          if (q.support < p.support) continue;
+          if (p.support < 2 || p.colour_mismatches > 0 || q.colour_mismatches > 0) return false;
+          if (!(p.epipolar_px < q.epipolar_px)) return false;
+        }
+        return true;
+      };
+      int accepted = 0;
+      for (int i = 0; i < static_cast<int>(proposals.size()); ++i) {
+        const PropagatedLabel& p = proposals[i];
+        if (!wins(i)) continue;
+        label_col[p.crossing] = p.col;
+        label_row[p.crossing] = p.row;
+        holder[{p.col, p.row}] = p.crossing;
+        out.push_back(p);
+        ++accepted;
       }
-      if (!unique) continue;
-      // The crossing's own stripes must not both read as other colours: a neighbour across an
-      // occlusion edge proposes a label shifted along the epipolar line, which the line cannot
-      // see, but the De Bruijn colours of both families usually can. One misread stripe is
-      // allowed (that is often why it lost its index in the first place), except at a
-      // three-armed crossing with a single neighbour (a stripe end: where occlusion edges are;
-      // on rig-a view 10 such a label was wrong by a shift along the line); two only for a
-      // crossing between two agreeing neighbours on opposite sides, which the grid pins down.
-      const bool between = (from[0] && from[1]) || (from[2] && from[3]);
-      const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
-      const int mismatches = (vl >= 0 && vl != expected_cols[col]) + (hl >= 0 && hl != expected_rows[row]);
-      if (!between && (mismatches > 1 || (mismatches == 1 && best_votes < 2 && !crossings[k].four_arms))) continue;
-      proposals.push_back({k, col, row, best_votes, d, mismatches});
+      if (accepted == 0) break;
     }
-    if (proposals.empty()) break;
-    // Two crossings proposing one label in the same round. A projector node on an occluding
-    // edge lights both surfaces, a piece of its crossing on each, both on the node's epipolar
-    // line with neighbours that agree (the default scene's node (31,5) on the bunny's rim and on
-    // the backdrop 150 px away): either piece is the node, and dropping both lost it. So the
-    // better supported proposal takes the label; a tie only between well-supported proposals
-    // whose colours agree, by the epipolar line; anything else stays unlabelled.
-    std::map<std::pair<int, int>, std::vector<int>> claims;
-    for (int i = 0; i < static_cast<int>(proposals.size()); ++i)
-      claims[{proposals[i].col, proposals[i].row}].push_back(i);
-    auto wins = [&](int i) {
-      const PropagatedLabel& p = proposals[i];
-      for (int j : claims[{p.col, p.row}]) {
-        if (j == i) continue;
-        const PropagatedLabel& q = proposals[j];
-        if (!params.resolve_conflicts || q.support > p.support) return false;
-        if (q.support < p.support) continue;
-        if (p.support < 2 || p.colour_mismatches > 0 || q.colour_mismatches > 0) return false;
-        if (!(p.epipolar_px < q.epipolar_px)) return false;
+  };
+  propagate_rounds();
+
+  // Lone crossings: no labelled neighbour along either curve, so nothing above reaches them.
+  // Their own stripes' colours leave one label in four per family; when exactly one of those
+  // lies anywhere near the crossing's epipolar line, and on it, that is the node. Only where
+  // most crossings are labelled already: in a frame that is mostly not the pattern, chance
+  // crossings would pass this as easily.
+  int labelled_count = 0;
+  for (int k = 0; k < n; ++k) labelled_count += label_col[k] >= 0 && label_row[k] >= 0;
+  if (!params.lone_crossings || labelled_count < params.lone_min_labelled_share * n) return out;
+  std::vector<PropagatedLabel> lone;
+  for (int k = 0; k < n; ++k) {
+    if (label_col[k] >= 0 || !crossings[k].four_arms) continue;
+    bool has_labelled_neighbour = false;
+    for (int other : {nb[k].west, nb[k].east, nb[k].north, nb[k].south})
+      has_labelled_neighbour |= other >= 0 && label_col[other] >= 0;
+    if (has_labelled_neighbour) continue;
+    const int vl = vcurves[crossings[k].v].label, hl = hcurves[crossings[k].h].label;
+    if (vl <= 0 || hl <= 0) continue;
+    int near_line = 0;
+    PropagatedLabel pick;
+    for (int col = 0; col < cols; ++col) {
+      if (expected_cols[col] != vl) continue;
+      for (int row = 0; row < rows; ++row) {
+        if (expected_rows[row] != hl) continue;
+        const double d = distance(k, col, row);
+        if (d >= params.min_alternative_px) continue;
+        ++near_line;
+        pick = {k, col, row, 0, d, 0};
       }
-      return true;
-    };
-    int accepted = 0;
-    for (int i = 0; i < static_cast<int>(proposals.size()); ++i) {
-      const PropagatedLabel& p = proposals[i];
-      if (!wins(i)) continue;
-      label_col[p.crossing] = p.col;
-      label_row[p.crossing] = p.row;
-      holder[{p.col, p.row}] = p.crossing;
-      out.push_back(p);
-      ++accepted;
     }
-    if (accepted == 0) break;
+    if (near_line != 1 || pick.epipolar_px > params.lone_max_epipolar_px || holder.count({pick.col, pick.row})) continue;
+    lone.push_back(pick);
   }
+  // Two lone crossings wanting one label: neither.
+  std::map<std::pair<int, int>, int> wanted;
+  for (const PropagatedLabel& p : lone) ++wanted[{p.col, p.row}];
+  int added = 0;
+  for (const PropagatedLabel& p : lone) {
+    if (wanted[{p.col, p.row}] > 1) continue;
+    label_col[p.crossing] = p.col;
+    label_row[p.crossing] = p.row;
+    holder[{p.col, p.row}] = p.crossing;
+    out.push_back(p);
+    ++added;
+  }
+  if (added > 0) propagate_rounds();
   return out;
 }
 

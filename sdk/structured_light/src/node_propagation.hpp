@@ -27,6 +27,13 @@ struct NodePropagationParams {
   // it; on a tie, when each has two or more and neither stripe's colour contradicts it, the one
   // nearer its epipolar line. Otherwise (and with this off) neither.
   bool resolve_conflicts = true;
+  // Lone crossings (four-armed, no labelled neighbour on either curve, after the rounds above)
+  // take the one label their two stripes' colours allow within min_alternative_px of their
+  // epipolar line, when there is exactly one and it lies within `lone_max_epipolar_px`, and at
+  // least `lone_min_labelled_share` of all crossings are labelled. Then the rounds run again.
+  bool lone_crossings = true;
+  double lone_min_labelled_share = 0.5;
+  double lone_max_epipolar_px = 0.3;
 };
 
 struct PropagatedLabel {

@@ -1,6 +1,7 @@
 // The scan on virtual-rig frames (default thesis rig, ~1 m) against ground truth.
-// Bars of issue 3 that hold today are asserted as such; the share of visible nodes found is
-// asserted at the level reached (see docs/structured_light.md: short of the 97% bar).
+// Bars of issue 3 that hold today are asserted as such (the default scene's 97% found among them);
+// where a figure is short of its bar (the textured head, single scenes of the sweep) it is asserted
+// at the level reached (see docs/structured_light.md).
 
 #include <gtest/gtest.h>
 
@@ -80,8 +81,9 @@ StageEffect default_scene_without(void (*turn_off)(GridDecoderOptions&), const c
 TEST(SyntheticTest, IslandDecodingLabelsTheDefaultSceneIsland) {
   const StageEffect e = default_scene_without([](GridDecoderOptions& o) { o.island_decoding = false; }, "islands");
   // Measured: 315 -> 322 found of 338 (GCC Release; 316 -> 325 with the propagation's arbitration
-  // and conflict rule), the same wrong labels.
-  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 5);
+  // and conflict rule), the same wrong labels. Since the lone crossings, which without the islands
+  // label some of the island's crossings themselves, 325 -> 329 (318 -> 327 with them off).
+  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 4);
   EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
 }
 
@@ -106,6 +108,39 @@ TEST(SyntheticTest, PropagationGivesAContestedLabelToOneOfItsClaims) {
   // Measured: 324 -> 325 found of 338 (GCC Release), the same wrong labels.
   EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 1);
   EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
+}
+
+// Where the bunny's surface folds, both stripes of a node step sideways at it (nodes 29,5 and
+// 29,8): the crossing was found at the end of one piece, 3.7-3.9 px from the node, 0.9-1.6 px off
+// its epipolar line, and the three-armed limit refused it. Placed in the middle of the break, it
+// is a node.
+TEST(SyntheticTest, ACreaseCrossingIsPlacedInTheMiddleOfItsBreak) {
+  const StageEffect e = default_scene_without([](GridDecoderOptions& o) { o.bridge_creases = false; }, "creases");
+  // Measured: 325 -> 327 found of 338 (GCC Release, before the lone crossings: 327 -> 329 with
+  // them), the same wrong labels.
+  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 2);
+  EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
+}
+
+// The bunny's ear carries nodes 27,1 and 27,2 on stripes that no code decoded and no labelled
+// neighbour reaches (27,1's row stripe is joined to a stub of row 5 on the body, and the joined
+// curve's one index fits neither). Of the labels 27,1's stripe colours allow, one lies near its
+// epipolar line (0.02 px), and propagation carries it on to 27,2.
+TEST(SyntheticTest, ALoneCrossingTakesTheOnlyLabelNearItsLine) {
+  const StageEffect e = default_scene_without([](GridDecoderOptions& o) { o.lone_crossings = false; }, "lone crossings");
+  // Measured: 327 -> 329 found of 338 (GCC Release), the same wrong labels.
+  EXPECT_GE(e.on.visible_decoded, e.off.visible_decoded + 2);
+  EXPECT_LE(e.on.decoded - e.on.correct, e.off.decoded - e.off.correct);
+}
+
+// Issue 3's bars on the default scene: 97% of the visible nodes found, 99.5% of the decoded ones
+// right. Measured 329 of 338 (97.3%), 335 of 336 right (the other on an unlit pixel at a shadow
+// edge, 32,7, neither right nor wrong in the ground truth).
+TEST(SyntheticTest, TheDefaultSceneMeetsTheFoundAndCorrectBars) {
+  const StageEffect e = default_scene_without([](GridDecoderOptions&) {}, "nothing");
+  EXPECT_GE(e.on.visible_decoded, 0.97 * e.on.visible);
+  EXPECT_GE(e.on.correct, 0.995 * e.on.decoded);
+  EXPECT_TRUE(e.on.wrong.empty());
 }
 
 // The first 8 scenes of gridlight_sl_synthetic's sweep (sphere/box/cylinder at random poses,

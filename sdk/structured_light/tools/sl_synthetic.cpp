@@ -24,6 +24,7 @@ void report(const char* name, const synthetic::TruthScore& s, const ScanResult& 
               name, s.visible, s.decoded, 100.0 * s.visible_decoded / std::max(1, s.visible),
               100.0 * s.correct / std::max(1, s.decoded), s.median_error_mm, s.median_depth_mm, r.timings.summary().c_str());
   for (const std::string& w : s.wrong) std::printf("    wrong: %s\n", w.c_str());
+  for (const std::string& u : s.unlit) std::printf("    unlit: %s\n", u.c_str());
 }
 
 }  // namespace

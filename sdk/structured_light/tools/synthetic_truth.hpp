@@ -24,6 +24,9 @@ struct TruthScore {
   double median_error_mm = 0.0;  // 3D error of correct nodes with points
   double median_depth_mm = 0.0;
   std::vector<std::string> wrong;  // "col,row at (x,y): truth col,row" of wrongly labelled nodes
+  // "col,row at (x,y)" of nodes on an unlit camera pixel (in a shadow, past an occluding edge):
+  // neither correct nor wrong, but decoded, so they lower the correct share unlisted otherwise.
+  std::vector<std::string> unlit;
 };
 
 // Projector pixel under a camera position (bilinear over the ground-truth map), NaN when unlit.
@@ -65,7 +68,12 @@ inline TruthScore score(const ScanResult& result, const sim::RenderedFrame& fram
   for (const GridNode& n : result.nodes) {
     ++s.decoded;
     const cv::Point2d prj = projector_px_at(t, n.cam_px);
-    if (!std::isfinite(prj.x)) continue;
+    if (!std::isfinite(prj.x)) {
+      char text[64];
+      std::snprintf(text, sizeof(text), "%d,%d at (%.1f,%.1f)", n.col, n.row, n.cam_px.x, n.cam_px.y);
+      s.unlit.push_back(text);
+      continue;
+    }
     if (pattern.col_of_x(prj.x) != n.col || pattern.row_of_y(prj.y) != n.row) {
       char text[128];
       std::snprintf(text, sizeof(text), "%d,%d at (%.1f,%.1f): truth %d,%d (prj %.1f,%.1f) epi %.2f", n.col, n.row, n.cam_px.x,

@@ -125,9 +125,11 @@ TEST(Session, RefusesTheCheckerboardsQuarterTurnAlias) {
   EXPECT_GT(right.evidence_explained, right.rival_explained);
 }
 
-// Seeds from clustered candidates (PoseEstimator step 2d) on real board pairs: scan view 04,
-// track the white-light frame of view 02, where the board turned 177 deg. The ratio test leaves
+// Seeds from clustered candidates (PoseEstimator step 2d) on real board pairs: scan view 02,
+// track the white-light frame of view 03, where the board turned 159 deg. The ratio test leaves
 // too few inliers (no pose without the step); the candidates' similarity votes seed the right one.
+// (Pair 04 -> 02 showed this until the decoder's creases moved a few of view 04's nodes: its
+// ratio test now finds the pose alone.)
 // Pair 03 -> 01: the fullest cluster grows a quarter-turn alias that step 3d's sign test leaves
 // 2.5 sigmas behind its rival, under the 4 a ratio-test pose is held to; a cluster pose is held
 // to 2, and is refused.
@@ -137,17 +139,17 @@ TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
   auto board_to_cam = [&](int view) { return rig_a_board_to_cam(dir, view); };
   auto session = [&](int a, const PoseEstimatorOptions& pose) { return rig_a_session(dir, rig, a, pose); };
-  const cv::Mat frame_2 = cv::imread(dir + "lightGrid02.png"), frame_1 = cv::imread(dir + "lightGrid01.png");
+  const cv::Mat frame_3 = cv::imread(dir + "lightGrid03.png"), frame_1 = cv::imread(dir + "lightGrid01.png");
   PoseEstimatorOptions off;
   off.cluster_seed = false;
-  EXPECT_FALSE(session(4, off)->track(frame_2).has_pose());
-  const FrameResult right = session(4, {})->track(frame_2);
+  EXPECT_FALSE(session(2, off)->track(frame_3).has_pose());
+  const FrameResult right = session(2, {})->track(frame_3);
   ASSERT_TRUE(right.has_pose()) << to_string(right.reason);
   EXPECT_TRUE(right.cluster_seed_kept);
   EXPECT_GE(right.clusters_tried, 1);
-  const RigidTransform truth_42 = board_to_cam(2) * board_to_cam(4).inverse();
-  EXPECT_LT(rotation_error_deg(*right.cam_from_world, truth_42), 1.0);
-  EXPECT_LT(cv::norm(right.cam_from_world->inverse().t - truth_42.inverse().t), 0.01 * cv::norm(truth_42.t));
+  const RigidTransform truth_23 = board_to_cam(3) * board_to_cam(2).inverse();
+  EXPECT_LT(rotation_error_deg(*right.cam_from_world, truth_23), 1.0);
+  EXPECT_LT(cv::norm(right.cam_from_world->inverse().t - truth_23.inverse().t), 0.01 * cv::norm(truth_23.t));
 
   PoseEstimatorOptions lax;
   lax.cluster_rival_sigmas = lax.rival_sigmas;
@@ -232,6 +234,8 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
 // get the depth of a local plane of scanned nodes. Measured against the renderer's depth (decoder
 // fc3e9bd): 37 extended points, median 0.009 %, max 0.040 % of depth (mesh points: median 0.036 %,
 // max 0.30 %). With a gap of 1.5-2 spacings some cross the head's silhouette (22-25 % off).
+// With the decoder's creases (one more node on the cheek), the former flatness bound (0.2 % of
+// depth) let a curved patch there (0.19 %) put one point 0.53 % off; at 0.15 % it is not used.
 TEST(SurfaceMap, PlaneExtensionOfTheScannedHeadSceneIsAccurate) {
   const auto session = tracking_testing::make_scanned_session(world(), {}, tracking_testing::MapSource::kScanner);
   SessionOptions off;

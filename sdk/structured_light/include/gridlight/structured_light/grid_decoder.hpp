@@ -101,12 +101,20 @@ struct GridDecoderOptions {
   // the one nearer its epipolar line (a node on an occluding edge lights both surfaces, and
   // either piece is the node). Off: neither is labelled.
   bool propagation_conflicts = true;
+  // With node_propagation: a four-armed crossing with no labelled neighbour takes the one label
+  // its stripes' colours allow near its epipolar line (none other within twice max_epipolar_px,
+  // it within 0.3 px), when most crossings are labelled; propagation goes on from it.
+  bool lone_crossings = true;
   // Keep only crossings where both stripes continue on both sides (two samples each within
   // fit_radius_px). A stripe ending at an occlusion edge beside a stripe of another surface makes
   // a three-armed "crossing" of two unrelated stripes; its label would be wrong.
   // With a rig, three-armed crossings are kept when this close to their epipolar line instead.
   bool require_four_arms = true;
   double three_arm_max_epipolar_px = 0.75;
+  // Rig only: at a crease both stripes step sideways where they cross; a three-armed crossing
+  // found at the end of one piece is taken as a four-armed one in the middle of the break when
+  // its label's epipolar line passes nearer there.
+  bool bridge_creases = true;
   long long max_frame_pixels = 4096LL * 4096LL;
   int min_frame_side = 16;
 

@@ -43,7 +43,10 @@ struct SurfaceMapOptions {
   double extension_gap_spacings = 1.0;
   double extension_radius_spacings = 2.5;
   int extension_min_nodes = 8;
-  double extension_max_rms = 0.002;  // plane-fit RMS (along the normal) over the median node depth
+  // Plane-fit RMS (along the normal) over the median node depth. At 0.002 a curved patch of the
+  // scanned head's cheek (0.19 %) extrapolated a keypoint 0.53 % off; the rig-a boards' patches
+  // fit far below either (their maps are the same at both).
+  double extension_max_rms = 0.0015;
 
   // Throws InvalidArgument naming the field.
   void check() const;
