@@ -949,6 +949,7 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     map_on[j] = 1;
   }
   std::optional<Rival> best;
+  int leading = 0;
   for (int turn = 0; turn < 4; ++turn) {
     const double angle = turn * CV_PI / 2;
     const double ca = std::cos(angle), sa = std::sin(angle);
@@ -1034,8 +1035,10 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
       trace->rival_tries.push_back({turn * 90.0, best_count, static_cast<int>(rival.inliers.size()),
                                     e.explained, candidate.winner_only, candidate.rival_only, rival.cam_from_world});
     }
+    if (candidate.margin() <= -options_.rival_sigmas) ++leading;
     if (!best || candidate.margin() < best->margin()) best = candidate;
   }
+  if (best) best->leading = leading;
   return best;
 }
 
@@ -1325,7 +1328,12 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // shifted by whole squares explains 183 of the 365 map points it puts in view, its rival, the
     // true pose, 157 of 217). It is finished as a pose of its own, as strictly as one from
     // clustered candidates, and with no further swap: kept only if it then stands on its own.
-    if (rival && may_swap && options_.rival_swap && rival->margin() <= -options_.rival_sigmas) {
+    // Only a rival that alone refutes the winner: two of different turns both leading it say the
+    // evidence singles out no pose (rig-a seed 14 view 01 warp 80, 120 per view: a winner 0.4 deg
+    // / 5.1 % off led by its shifted rival, the true pose, and by its quarter turn, an alias, which
+    // led further; swapped, the alias stood against its own rivals and was posed 90 deg off).
+    if (rival && may_swap && options_.rival_swap && rival->margin() <= -options_.rival_sigmas &&
+        (!options_.rival_swap_needs_sole_leader || rival->leading == 1)) {
       GuidedPose s = guided_pose(keypoints, descriptors, rival->cam_from_world, max_distance,
                                  static_cast<std::size_t>(options_.min_inliers));
       if (!s.pose.inliers.empty()) {

@@ -230,6 +230,35 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
   EXPECT_EQ(strict.reason, TrackingReason::kAmbiguousPose);
 }
 
+// Step 3d's swap takes a refuted winner's rival only when that rival alone leads it. Rig-a view
+// 01 turned by yaw 9.81, pitch -7.56, roll -26.55 deg (warp 80 of seed 14 at 120 per view), half
+// the reference in view: the clustered seed's pose, 0.4 deg but 5 % off, is led by its shifted
+// rival (the true pose) and, further, by its quarter turn (an alias). Swapped in, the alias led
+// its own rivals and was posed 90 deg off.
+TEST(Session, ARefutedPoseIsSwappedOnlyForItsSoleLeadingRival) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const double deg = CV_PI / 180.0;
+  const cv::Matx33d R = tracking_testing::rotation_from_yaw_pitch_roll(9.80949 * deg, -7.5561 * deg, -26.5532 * deg);
+  double in_view = 0;
+  const cv::Mat frame = tracking_testing::rotate_view(cv::imread(dir + "lightGrid01.png"), rig.camera, R, &in_view);
+  EXPECT_NEAR(in_view, 0.50, 0.01);
+  auto track = [&](bool sole) {
+    PoseEstimatorOptions pose;
+    pose.rival_swap_needs_sole_leader = sole;
+    return rig_a_session(dir, rig, 1, pose)->track(frame);
+  };
+  const FrameResult any = track(false);
+  ASSERT_TRUE(any.has_pose()) << to_string(any.reason);
+  EXPECT_TRUE(any.rival_swapped);
+  EXPECT_GT(rotation_error_deg(*any.cam_from_world, RigidTransform{R, {0, 0, 0}}), 45.0)
+      << "no longer the alias this test is about";
+  const FrameResult sole = track(true);
+  EXPECT_FALSE(sole.has_pose());
+  EXPECT_EQ(sole.reason, TrackingReason::kAmbiguousPose);
+}
+
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh
 // get the depth of a local plane of scanned nodes. Measured against the renderer's depth (decoder
 // fc3e9bd): 37 extended points, median 0.009 %, max 0.040 % of depth (mesh points: median 0.036 %,

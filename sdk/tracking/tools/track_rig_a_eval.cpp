@@ -32,6 +32,7 @@
 //                 plane of the calibration (camRvecs/camTvecs), mesh and extended points apart.
 //   --rival-sigmas Z  PoseEstimatorOptions::rival_sigmas (0: no rival search, the previous pipeline).
 //   --rival-swap 0|1  PoseEstimatorOptions::rival_swap.
+//   --swap-sole 0|1  PoseEstimatorOptions::rival_swap_needs_sole_leader.
 //   --weak-strict 0|1  PoseEstimatorOptions::weak_seed_strict_rivals.
 //   --quarter-turns 0|1  PoseEstimatorOptions::quarter_turns.
 //   --max-pos-sigma P, --max-rot-sigma D, --strict-pos-sigma P  PoseEstimatorOptions::
@@ -77,7 +78,7 @@ namespace {
 bool g_diagnose = false;
 bool g_evidence = false, g_evidence_tries = false, g_one_thread = false;
 double g_rival_sigmas = -1;
-int g_rival_swap = -1;
+int g_rival_swap = -1, g_swap_sole = -1;
 int g_weak_strict = -1;
 int g_quarter_turns = -1;
 double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
@@ -115,6 +116,7 @@ SessionOptions eval_options() {
   if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
   if (g_rival_sigmas >= 0) o.tracker.pose.rival_sigmas = g_rival_sigmas;
   if (g_rival_swap >= 0) o.tracker.pose.rival_swap = g_rival_swap != 0;
+  if (g_swap_sole >= 0) o.tracker.pose.rival_swap_needs_sole_leader = g_swap_sole != 0;
   if (g_weak_strict >= 0) o.tracker.pose.weak_seed_strict_rivals = g_weak_strict != 0;
   if (g_quarter_turns >= 0) o.tracker.pose.quarter_turns = g_quarter_turns != 0;
   if (g_weak_seed >= 0) o.tracker.pose.weak_seed_guided = g_weak_seed != 0;
@@ -678,6 +680,7 @@ int main(int argc, char** argv) {
     else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;
     else if (a == "--rival-sigmas") g_rival_sigmas = std::atof(v.c_str());
     else if (a == "--rival-swap") g_rival_swap = std::atoi(v.c_str());
+    else if (a == "--swap-sole") g_swap_sole = std::atoi(v.c_str());
     else if (a == "--weak-strict") g_weak_strict = std::atoi(v.c_str());
     else if (a == "--quarter-turns") g_quarter_turns = std::atoi(v.c_str());
     else if (a == "--one-thread") g_one_thread = std::atoi(v.c_str()) != 0;

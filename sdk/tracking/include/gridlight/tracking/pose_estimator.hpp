@@ -231,6 +231,9 @@ struct PoseEstimatorOptions {
   // winner shifted by whole squares puts map points in view that the frame does not show, and its
   // rival was the true pose (2-3 warps per seed and 4 board pairs posed, none wrong).
   bool rival_swap = true;
+  // ... and only when that rival is the one rival (of the four turns) leading the winner by
+  // rival_sigmas; with two, the winner is refused and nothing is swapped in.
+  bool rival_swap_needs_sole_leader = true;
   double evidence_radius_px = 3.0;
   // Each frame keypoint's this many nearest map points vote for the rivals' shifts: on a
   // checkerboard a corner's right map point is rarely among its first few.
@@ -395,6 +398,8 @@ class PoseEstimator {
     double turn_deg = 0;
     // Over the map points both poses put in view: explained by the winner only, by the rival only.
     int winner_only = 0, rival_only = 0;
+    // Rivals (of the up to four turns) that lead the winner by rival_sigmas, this one included.
+    int leading = 0;
     // The winner's lead in standard deviations of a fair split (negative: the rival leads).
     double margin() const {
       const int n = winner_only + rival_only;
