@@ -142,7 +142,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   if (rig && options.bridge_creases) {
     detail::BridgeParams bp;
     bp.fit_radius = options.fit_radius_px;
-    detail::bridge_broken_crossings(vcurves, hcurves, bp, topo.crossings);
+    detail::bridge_broken_crossings(vcurves, hcurves, frame.size(), bp, topo.crossings);
     timer.lap(result.timings, "creases");
   }
 

@@ -171,7 +171,11 @@ GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std:
 }
 
 int bridge_broken_crossings(const std::vector<StripeCurve>& vertical, const std::vector<StripeCurve>& horizontal,
-                            const BridgeParams& params, std::vector<Crossing>& crossings) {
+                            cv::Size frame_size, const BridgeParams& params, std::vector<Crossing>& crossings) {
+  auto near_border = [&](const cv::Point2d& p) {
+    return p.x < params.border_px || p.y < params.border_px || p.x > frame_size.width - 1 - params.border_px ||
+           p.y > frame_size.height - 1 - params.border_px;
+  };
   std::set<std::pair<int, int>> crossed;  // (v, h) of every crossing
   for (const Crossing& cr : crossings) crossed.insert({cr.v, cr.h});
   // Where curve `id` of `family` is broken at `along0`, the middle of the break in its own
@@ -212,7 +216,7 @@ int bridge_broken_crossings(const std::vector<StripeCurve>& vertical, const std:
   };
   int bridged = 0;
   for (Crossing& cr : crossings) {
-    if (cr.four_arms) continue;
+    if (cr.four_arms || near_border(cr.pos)) continue;
     const bool v_whole = has_both_arms(vertical[cr.v], cr.pos.y, params.fit_radius, 2);
     const bool h_whole = has_both_arms(horizontal[cr.h], cr.pos.x, params.fit_radius, 2);
     cv::Point2d v_centre, h_centre;  // frame coordinates (x, y)
@@ -239,7 +243,7 @@ int bridge_broken_crossings(const std::vector<StripeCurve>& vertical, const std:
       if (cv::norm(v_centre - h_centre) > params.max_step_px) continue;
       pos = 0.5 * (v_centre + h_centre);
     }
-    if (cv::norm(pos - cr.pos) > params.max_step_px) continue;
+    if (cv::norm(pos - cr.pos) > params.max_step_px || near_border(pos)) continue;
     cr.bridged = pos;
     ++bridged;
   }

@@ -48,6 +48,10 @@ GridTopology build_topology(const std::vector<StripeCurve>& vertical, const std:
 
 struct BridgeParams {
   double fit_radius = 6.0;   // as build_topology's: the arms counted on each side
+  // Crossings this close to the frame border are left alone: there the frame cut the stripe, and
+  // the break's middle fell on the outermost pixel column or row for nodes that lie beyond it
+  // (14 such nodes on the sweep, 2 on the head scene).
+  double border_px = 6.0;
   double max_gap_px = 8.0;   // between the two pieces' ends, along the stripe
   double max_step_px = 6.0;  // between them across the stripe (well under a stripe spacing)
 };
@@ -63,6 +67,6 @@ struct BridgeParams {
 // decoder takes it when the label's epipolar line says so. Curves need their colour labels.
 // Returns the number of crossings bridged.
 int bridge_broken_crossings(const std::vector<StripeCurve>& vertical, const std::vector<StripeCurve>& horizontal,
-                            const BridgeParams& params, std::vector<Crossing>& crossings);
+                            cv::Size frame_size, const BridgeParams& params, std::vector<Crossing>& crossings);
 
 }  // namespace gridlight::detail

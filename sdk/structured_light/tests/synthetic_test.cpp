@@ -134,7 +134,7 @@ TEST(SyntheticTest, ALoneCrossingTakesTheOnlyLabelNearItsLine) {
 }
 
 // Issue 3's bars on the default scene: 97% of the visible nodes found, 99.5% of the decoded ones
-// right. Measured 329 of 338 (97.3%), 335 of 336 right (the other on an unlit pixel at a shadow
+// right. Measured 329 of 338 (97.3%), 334 of 335 right (the other on an unlit pixel at a shadow
 // edge, 32,7, neither right nor wrong in the ground truth).
 TEST(SyntheticTest, TheDefaultSceneMeetsTheFoundAndCorrectBars) {
   const StageEffect e = default_scene_without([](GridDecoderOptions&) {}, "nothing");
