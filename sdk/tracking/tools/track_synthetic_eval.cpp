@@ -3,7 +3,7 @@
 //
 //   gridlight_track_synthetic_eval [--frames 300] [--noise 5000] [--klt 0|1|both] [--smoothing 0|1|both]
 //                                  [--only orbit,shake]
-//                                  [--supersampling 2] [--map scanner|truth] [--ext-gap G --ext-radius R]
+//                                  [--supersampling 2] [--map scanner|truth] [--ext-gap G --ext-radius R --ext-rms F]
 //
 // --map scanner (default): the map is anchored on the structured-light Scanner's scan of the
 // rendered pattern frame, as in the product. --map truth anchors it on the renderer's depth: a
@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   int frames = 300, noise = 5000, supersampling = 2;
   const SurfaceMapOptions map_defaults;
   double ext_gap = map_defaults.extension_gap_spacings, ext_radius = map_defaults.extension_radius_spacings;
+  double ext_rms = map_defaults.extension_max_rms;
   PoseSmoothingOptions smooth;
   std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner", scene_file;
   double max_pos_sigma = -1;  // < 0: the default of PoseEstimatorOptions
@@ -78,6 +79,7 @@ int main(int argc, char** argv) {
     else if (a == "--strict-pos-sigma") strict_pos_sigma = std::atof(v.c_str());
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
+    else if (a == "--ext-rms") ext_rms = std::atof(v.c_str());
     else if (a == "--frame-hessian") frame_hessian = std::atof(v.c_str());
     else if (a == "--map-hessian") map_hessian = std::atof(v.c_str());
     else if (a == "--frame-cap") frame_cap = std::atoi(v.c_str());
@@ -129,6 +131,7 @@ int main(int argc, char** argv) {
     options.smoothing.enabled = smooth_modes[m] != 0;
     options.map.extension_gap_spacings = ext_gap;
     options.map.extension_radius_spacings = ext_radius;
+    options.map.extension_max_rms = ext_rms;
     if (max_pos_sigma >= 0) options.tracker.pose.max_position_sigma_percent = max_pos_sigma;
     if (max_rot_sigma >= 0) options.tracker.pose.max_rotation_sigma_deg = max_rot_sigma;
     if (strict_pos_sigma >= 0) options.tracker.pose.strict_max_position_sigma_percent = strict_pos_sigma;
