@@ -73,6 +73,23 @@ std::unique_ptr<Session> rig_a_session(const std::string& dir, const RigCalibrat
   return s;
 }
 
+// The rig-a evaluation's warp: view `view`'s white-light frame as the camera turned by yaw, pitch
+// and roll (degrees) would see it; `in_view` is the share of the reference still in the frame.
+struct RigAWarp {
+  cv::Matx33d R;
+  cv::Mat frame;
+  double in_view = 0;
+};
+RigAWarp rig_a_warp(const std::string& dir, const RigCalibration& rig, int view, double yaw_deg, double pitch_deg,
+                    double roll_deg) {
+  const double deg = CV_PI / 180.0;
+  RigAWarp w;
+  w.R = tracking_testing::rotation_from_yaw_pitch_roll(yaw_deg * deg, pitch_deg * deg, roll_deg * deg);
+  w.frame = tracking_testing::rotate_view(cv::imread(dir + cv::format("lightGrid%02d.png", view)), rig.camera, w.R,
+                                          &w.in_view);
+  return w;
+}
+
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
 // frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
 // the identity. (The synthetic sequences anchor theirs on the Scanner's scan of the head scene.)
@@ -201,11 +218,9 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
-  const double deg = CV_PI / 180.0;
-  const cv::Matx33d R = tracking_testing::rotation_from_yaw_pitch_roll(-9.46397 * deg, 8.50882 * deg, 60.3935 * deg);
-  double in_view = 0;
-  const cv::Mat frame = tracking_testing::rotate_view(cv::imread(dir + "lightGrid01.png"), rig.camera, R, &in_view);
-  EXPECT_NEAR(in_view, 0.36, 0.01);
+  const RigAWarp warp = rig_a_warp(dir, rig, 1, -9.46397, 8.50882, 60.3935);
+  const cv::Mat& frame = warp.frame;
+  EXPECT_NEAR(warp.in_view, 0.36, 0.01);
   double distance = 0;  // the median depth of the map points, as the evaluation's
   auto track = [&](double strict_sigma) {
     PoseEstimatorOptions pose;
@@ -239,20 +254,17 @@ TEST(Session, ARefutedPoseIsSwappedOnlyForItsSoleLeadingRival) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
-  const double deg = CV_PI / 180.0;
-  const cv::Matx33d R = tracking_testing::rotation_from_yaw_pitch_roll(9.80949 * deg, -7.5561 * deg, -26.5532 * deg);
-  double in_view = 0;
-  const cv::Mat frame = tracking_testing::rotate_view(cv::imread(dir + "lightGrid01.png"), rig.camera, R, &in_view);
-  EXPECT_NEAR(in_view, 0.50, 0.01);
+  const RigAWarp warp = rig_a_warp(dir, rig, 1, 9.80949, -7.5561, -26.5532);
+  EXPECT_NEAR(warp.in_view, 0.50, 0.01);
   auto track = [&](bool sole) {
     PoseEstimatorOptions pose;
     pose.rival_swap_needs_sole_leader = sole;
-    return rig_a_session(dir, rig, 1, pose)->track(frame);
+    return rig_a_session(dir, rig, 1, pose)->track(warp.frame);
   };
   const FrameResult any = track(false);
   ASSERT_TRUE(any.has_pose()) << to_string(any.reason);
   EXPECT_TRUE(any.rival_swapped);
-  EXPECT_GT(rotation_error_deg(*any.cam_from_world, RigidTransform{R, {0, 0, 0}}), 45.0)
+  EXPECT_GT(rotation_error_deg(*any.cam_from_world, RigidTransform{warp.R, {0, 0, 0}}), 45.0)
       << "no longer the alias this test is about";
   const FrameResult sole = track(true);
   EXPECT_FALSE(sole.has_pose());
