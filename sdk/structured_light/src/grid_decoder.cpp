@@ -210,9 +210,11 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
   std::set<std::pair<int, int>> three_armed_keys;
   int undecoded = 0;
   if (trace) trace->candidates.assign(topo.crossings.size(), {});
-  auto epipolar_of = [&](const cv::Point2d& cam_px, const cv::Point2d& prj_px) {
-    return epipolar_distance(fundamental, undistort_pixels(rig->camera, {cam_px}).front(),
-                             undistort_pixels(rig->projector, {prj_px}).front());
+  // Epipolar distances of a crease crossing's two positions for one label (rig only).
+  auto bridged_is_nearer = [&](const detail::Crossing& cr, const cv::Point2d& prj_px) {
+    const std::vector<cv::Point2d> cam = undistort_pixels(rig->camera, {cr.pos, *cr.bridged});
+    const cv::Point2d prj = undistort_pixels(rig->projector, {prj_px}).front();
+    return epipolar_distance(fundamental, cam[1], prj) < epipolar_distance(fundamental, cam[0], prj);
   };
   for (size_t k = 0; k < topo.crossings.size(); ++k) {
     const detail::Crossing& cr = topo.crossings[k];
@@ -242,7 +244,7 @@ ScanResult decode_traced(const PatternDescriptor& pattern, const GridDecoderOpti
     bool four_arms = cr.four_arms;
     // A crease's crossing: at the middle of the break when the label's epipolar line passes
     // nearer there than at the end of the piece that found it.
-    if (rig && cr.bridged && epipolar_of(*cr.bridged, node.prj_px) < epipolar_of(cr.pos, node.prj_px)) {
+    if (rig && cr.bridged && bridged_is_nearer(cr, node.prj_px)) {
       node.cam_px = *cr.bridged;
       if (trace) trace->candidates[k].pos = node.cam_px;
       four_arms = true;
