@@ -2,22 +2,26 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 
 namespace gridlight::procam {
 namespace {
 
 // Parameters that every residual may depend on: both devices' intrinsics and prj_from_cam.
-// Layout: [camera fx fy cx cy d...][projector fx fy cx cy d...][rvec t], then 6 per view.
+// Layout: [camera fx fy cx cy d...][projector fx fy cx cy d...][rvec t], then per view its pose
+// (6) and its board shape's coefficients.
 struct Layout {
   int distortion = 4;
   int views = 0;
+  int shape_terms = 0;
   int intrinsics() const { return 4 + distortion; }
   int shared() const { return 2 * intrinsics() + 6; }
-  int view_offset(int v) const { return shared() + 6 * v; }
-  int globals() const { return shared() + 6 * views; }
+  int per_view() const { return 6 + shape_terms; }
+  int view_offset(int v) const { return shared() + per_view() * v; }
+  int globals() const { return shared() + per_view() * views; }
   // Columns of the global parameters a residual of view v depends on, compact order.
-  int compact() const { return shared() + 6; }
+  int compact() const { return shared() + per_view(); }
   int compact_to_global(int v, int c) const { return c < shared() ? c : view_offset(v) + (c - shared()); }
 };
 
@@ -41,6 +45,23 @@ void put_pose(const RigidTransform& T, double* x) {
   for (int k = 0; k < 3; ++k) x[k] = r[k], x[3 + k] = T.t[k];
 }
 
+// The board's height above its plane in one view: a polynomial in the board coordinates with
+// the terms of total degree 2 to `degree` (constant and linear terms would only tilt and shift
+// the plane, which the view's pose already does). Coordinates are centred on the checkerboard
+// and scaled by its half diagonal, so the coefficients are millimetres of height at its corners.
+struct BoardShape {
+  int degree = 0;
+  cv::Point2d centre;
+  double scale = 1.0;
+  int terms() const { return degree < 2 ? 0 : (degree + 1) * (degree + 2) / 2 - 3; }
+  void basis(const cv::Vec3d& p, double* out) const {
+    const double u = (p[0] - centre.x) / scale, v = (p[1] - centre.y) / scale;
+    int k = 0;
+    for (int d = 2; d <= degree; ++d)
+      for (int a = d; a >= 0; --a) out[k++] = std::pow(u, a) * std::pow(v, d - a);
+  }
+};
+
 // Step sizes of the numerical derivatives, per kind of parameter.
 double step_for(const Layout& L, int global_index) {
   auto in_block = [&](int base, int i) {
@@ -61,6 +82,8 @@ class Problem {
       : rig_(rig), options_(options) {
     L_.distortion = options.distortion_coefficients;
     L_.views = static_cast<int>(views.size());
+    shape_.degree = options.board_shape_degree;
+    L_.shape_terms = shape_.terms();
     for (const BundleView& v : views) {
       for (size_t i = 0; i < v.board.size(); ++i) {
         view_of_.push_back(static_cast<int>(&v - views.data()));
@@ -74,17 +97,29 @@ class Problem {
         corner_obs_.emplace_back(v.corners[i].x, v.corners[i].y);
       }
     }
+    if (L_.shape_terms > 0) {
+      cv::Point2d lo(1e300, 1e300), hi(-1e300, -1e300);
+      for (const cv::Vec3d& c : corner_base_.empty() ? base_ : corner_base_) {
+        lo.x = std::min(lo.x, c[0]), lo.y = std::min(lo.y, c[1]), hi.x = std::max(hi.x, c[0]), hi.y = std::max(hi.y, c[1]);
+      }
+      shape_.centre = 0.5 * (lo + hi);
+      shape_.scale = std::max(1e-6, 0.5 * cv::norm(hi - lo));
+      const auto fill = [&](const std::vector<cv::Vec3d>& points, std::vector<double>& basis) {
+        basis.resize(points.size() * static_cast<size_t>(L_.shape_terms));
+        for (size_t i = 0; i < points.size(); ++i) shape_.basis(points[i], &basis[i * static_cast<size_t>(L_.shape_terms)]);
+      };
+      fill(base_, basis_);
+      fill(corner_base_, corner_basis_);
+    }
     x_.assign(static_cast<size_t>(L_.globals()), 0.0);
     put_intrinsics(rig.camera, L_.distortion, &x_[0]);
     put_intrinsics(rig.projector, L_.distortion, &x_[static_cast<size_t>(L_.intrinsics())]);
     put_pose(rig.prj_from_cam, &x_[static_cast<size_t>(2 * L_.intrinsics())]);
     for (int v = 0; v < L_.views; ++v) put_pose(views[static_cast<size_t>(v)].cam_from_board, &x_[static_cast<size_t>(L_.view_offset(v))]);
     offsets_.assign(base_.size(), cv::Vec3d(0, 0, 0));
-    if (options.refine_points) {
-      const double w = 1.0 / (options.point_sigma * options.point_sigma);
-      prior_ = options.points_slide ? cv::Vec3d(0.0, 0.0, w) : cv::Vec3d(w, w, w);
-    }
-    projector_scale_ = std::sqrt(options.projector_weight);
+    NoiseLevels unit;
+    unit.point = options.point_sigma;
+    set_noise(unit);
     free_.assign(static_cast<size_t>(L_.shared()), true);
     const BundleLens* lenses[2] = {&options.camera, &options.projector};
     for (int d = 0; d < 2; ++d) {
@@ -96,6 +131,115 @@ class Problem {
   }
 
   int points() const { return static_cast<int>(base_.size()); }
+
+  // Height of the board shape of `view` where the basis values `basis` were taken.
+  double height(const std::vector<double>& x, int view, const double* basis) const {
+    double h = 0.0;
+    const double* c = &x[static_cast<size_t>(L_.view_offset(view) + 6)];
+    for (int k = 0; k < L_.shape_terms; ++k) h += c[k] * basis[k];
+    return h;
+  }
+
+  // Node i's board point: where it was lifted, raised onto its view's shape, plus its own move.
+  cv::Vec3d board_point(const std::vector<double>& x, size_t i, const cv::Vec3d& offset) const {
+    cv::Vec3d p = base_[i] + offset;
+    if (L_.shape_terms > 0) p[2] += height(x, view_of_[i], &basis_[i * static_cast<size_t>(L_.shape_terms)]);
+    return p;
+  }
+
+  // Checkerboard corner i: its printed place, on its view's shape.
+  cv::Vec3d corner_point(const std::vector<double>& x, size_t i) const {
+    cv::Vec3d p = corner_base_[i];
+    if (L_.shape_terms > 0) p[2] += height(x, view_of_corner_[i], &corner_basis_[i * static_cast<size_t>(L_.shape_terms)]);
+    return p;
+  }
+
+  // Weighs each residual group by 1 / its noise level (the projector's also by projector_weight).
+  void set_noise(const NoiseLevels& noise) {
+    noise_ = noise;
+    camera_scale_ = 1.0 / noise.node_px;
+    projector_scale_ = std::sqrt(options_.projector_weight) / noise.node_px;
+    corner_scale_ = 1.0 / noise.corner_px;
+    if (options_.refine_points) {
+      const double w = 1.0 / (noise.point * noise.point);
+      prior_ = options_.points_slide ? cv::Vec3d(0.0, 0.0, w) : cv::Vec3d(w, w, w);
+    }
+  }
+
+  // Variance component estimation: each group's noise level is its sum of squares (unweighted)
+  // over its redundancy, the number of its observations less its share of the unknowns. A
+  // point's three unknowns are shared between its own camera, projector and prior residuals
+  // by how much each group's information contributes to it (tr(D_k (D + P)^-1)); the coupling
+  // to the global parameters is left out of that, and those ~70 unknowns are charged to the
+  // reprojection groups by their number of observations.
+  NoiseLevels estimate_noise() const {
+    std::vector<double> r;
+    residuals(x_, offsets_, r);
+    std::vector<Eigen::Matrix<double, 4, 3>> Jp;
+    if (options_.refine_points) point_jacobians(r, Jp);
+    const int n = points(), m = corners();
+    double red_cam = 2.0 * n, red_prj = 2.0 * n, red_corner = 2.0 * m, red_prior = 0.0;
+    double ss_cam = 0.0, ss_prj = 0.0, ss_corner = 0.0, ss_prior = 0.0;
+    const Eigen::Vector3d prior_w(prior_[0], prior_[1], prior_[2]);
+    for (int i = 0; i < n; ++i) {
+      const size_t k = 4 * static_cast<size_t>(i);
+      ss_cam += (r[k] * r[k] + r[k + 1] * r[k + 1]) / (camera_scale_ * camera_scale_);
+      ss_prj += (r[k + 2] * r[k + 2] + r[k + 3] * r[k + 3]) / (projector_scale_ * projector_scale_);
+      if (!options_.refine_points) continue;
+      const auto& J = Jp[static_cast<size_t>(i)];
+      const Eigen::Matrix3d Dc = J.topRows<2>().transpose() * J.topRows<2>();
+      const Eigen::Matrix3d Dp = J.bottomRows<2>().transpose() * J.bottomRows<2>();
+      const Eigen::Matrix3d M_inv = (Dc + Dp + Eigen::Matrix3d(prior_w.asDiagonal())).inverse();
+      red_cam -= (Dc * M_inv).trace();
+      red_prj -= (Dp * M_inv).trace();
+      for (int a = 0; a < 3; ++a) {
+        if (prior_w(a) <= 0.0) continue;
+        const double o = offsets_[static_cast<size_t>(i)][a];
+        ss_prior += o * o;
+        red_prior += 1.0 - prior_w(a) * M_inv(a, a);
+      }
+    }
+    for (int i = 0; i < m; ++i) {
+      const size_t k = 4 * static_cast<size_t>(n) + 2 * static_cast<size_t>(i);
+      ss_corner += (r[k] * r[k] + r[k + 1] * r[k + 1]) / (corner_scale_ * corner_scale_);
+    }
+    int unknowns = L_.per_view() * L_.views;
+    for (bool f : free_) unknowns += f ? 1 : 0;
+    const double observations = 4.0 * n + 2.0 * m;
+    red_cam -= unknowns * 2.0 * n / observations;
+    red_prj -= unknowns * 2.0 * n / observations;
+    red_corner -= unknowns * 2.0 * m / observations;
+    NoiseLevels level = noise_;
+    // Levels are held at a thousandth of a pixel (or rig unit) at least: on exact synthetic data
+    // they would otherwise fall towards 0 and the weights grow without bound.
+    const auto estimate = [](double ss, double redundancy, double& sigma) {
+      if (redundancy > 1.0) sigma = std::max(1e-3, std::sqrt(ss / redundancy));
+    };
+    // One level for both devices' node pixels: what errs is where the node is, which shows in
+    // both; with a level each, a point's three unknowns could absorb the camera's two
+    // residuals entirely and that level would collapse to 0.
+    estimate(ss_cam + ss_prj, red_cam + red_prj, level.node_px);
+    estimate(ss_corner, red_corner, level.corner_px);
+    if (options_.refine_points) estimate(ss_prior, red_prior, level.point);
+    return level;
+  }
+
+  const NoiseLevels& noise() const { return noise_; }
+
+  // d(residuals)/d(offset) of each point, numerically: each residual depends on its own point
+  // only, so one evaluation per axis gives every point's column.
+  void point_jacobians(const std::vector<double>& r, std::vector<Eigen::Matrix<double, 4, 3>>& Jp) const {
+    Jp.resize(base_.size());
+    std::vector<double> rk;
+    for (int c = 0; c < 3; ++c) {
+      std::vector<cv::Vec3d> o = offsets_;
+      const double h = 1e-6;
+      for (cv::Vec3d& d : o) d[c] += h;
+      residuals(x_, o, rk);
+      for (size_t i = 0; i < base_.size(); ++i)
+        for (int q = 0; q < 4; ++q) Jp[i](q, c) = (rk[4 * i + q] - r[4 * i + q]) / h;
+    }
+  }
 
   int corners() const { return static_cast<int>(corner_base_.size()); }
 
@@ -110,19 +254,19 @@ class Problem {
     for (int v = 0; v < L_.views; ++v) poses.push_back(pose_at(&x[static_cast<size_t>(L_.view_offset(v))]));
     r.resize(4 * base_.size() + 2 * corner_base_.size());
     for (size_t i = 0; i < base_.size(); ++i) {
-      const cv::Vec3d pc = poses[static_cast<size_t>(view_of_[i])].apply(base_[i] + o[i]);
+      const cv::Vec3d pc = poses[static_cast<size_t>(view_of_[i])].apply(board_point(x, i, o[i]));
       const cv::Point2d c = project_point(cam, pc);
       const cv::Point2d p = project_point(prj, prj_from_cam.apply(pc));
-      r[4 * i + 0] = c.x - cam_obs_[i].x;
-      r[4 * i + 1] = c.y - cam_obs_[i].y;
+      r[4 * i + 0] = camera_scale_ * (c.x - cam_obs_[i].x);
+      r[4 * i + 1] = camera_scale_ * (c.y - cam_obs_[i].y);
       r[4 * i + 2] = projector_scale_ * (p.x - prj_obs_[i].x);
       r[4 * i + 3] = projector_scale_ * (p.y - prj_obs_[i].y);
     }
     const size_t at = 4 * base_.size();
     for (size_t i = 0; i < corner_base_.size(); ++i) {
-      const cv::Point2d c = project_point(cam, poses[static_cast<size_t>(view_of_corner_[i])].apply(corner_base_[i]));
-      r[at + 2 * i + 0] = c.x - corner_obs_[i].x;
-      r[at + 2 * i + 1] = c.y - corner_obs_[i].y;
+      const cv::Point2d c = project_point(cam, poses[static_cast<size_t>(view_of_corner_[i])].apply(corner_point(x, i)));
+      r[at + 2 * i + 0] = corner_scale_ * (c.x - corner_obs_[i].x);
+      r[at + 2 * i + 1] = corner_scale_ * (c.y - corner_obs_[i].y);
     }
   }
 
@@ -151,21 +295,22 @@ class Problem {
     return c;
   }
 
-  BundleResult solve(RigCalibration& rig, std::vector<BundleView>& views) {
+  // The Levenberg-Marquardt iterations at the current weights; returns how many ran.
+  int run() {
     const int n = points(), nc = L_.compact();
     std::vector<double> r, rk;
     residuals(x_, offsets_, r);
     double current = cost(r, offsets_);
     double lambda = 1e-4;
     const Eigen::Vector3d prior_w(prior_[0], prior_[1], prior_[2]);
-    BundleResult result;
+    int iterations = 0;
     std::vector<Eigen::Matrix<double, 4, Eigen::Dynamic>> Jg(static_cast<size_t>(n));
     std::vector<Eigen::Matrix<double, 4, 3>> Jp(static_cast<size_t>(n));
     const int m = corners();
     const size_t at = 4 * static_cast<size_t>(n);
     std::vector<Eigen::Matrix<double, 2, Eigen::Dynamic>> Jk(static_cast<size_t>(m));
     for (int iter = 0; iter < options_.max_iterations; ++iter) {
-      result.iterations = iter + 1;
+      iterations = iter + 1;
       for (auto& J : Jg) J.setZero(4, nc);
       for (auto& J : Jk) J.setZero(2, nc);
       // Shared parameters: one full evaluation per parameter.
@@ -182,9 +327,9 @@ class Problem {
       }
       // View poses: a residual depends on its own view's pose only, so perturbing parameter j of
       // every view at once gives all views' columns j in one evaluation.
-      for (int j = 0; j < 6; ++j) {
+      for (int j = 0; j < L_.per_view(); ++j) {
         std::vector<double> x = x_;
-        const double h = j < 3 ? 1e-8 : 1e-6;
+        const double h = j < 3 ? 1e-8 : 1e-6;  // rotation (radians); translation, shape (rig units)
         for (int v = 0; v < L_.views; ++v) x[static_cast<size_t>(L_.view_offset(v) + j)] += h;
         residuals(x, offsets_, rk);
         for (int i = 0; i < n; ++i)
@@ -193,17 +338,8 @@ class Problem {
           for (int q = 0; q < 2; ++q)
             Jk[static_cast<size_t>(i)](q, L_.shared() + j) = (rk[at + 2 * i + q] - r[at + 2 * i + q]) / h;
       }
-      // Points likewise: each residual depends on its own point only.
-      if (options_.refine_points) {
-        for (int c = 0; c < 3; ++c) {
-          std::vector<cv::Vec3d> o = offsets_;
-          const double h = 1e-6;
-          for (cv::Vec3d& d : o) d[c] += h;
-          residuals(x_, o, rk);
-          for (int i = 0; i < n; ++i)
-            for (int q = 0; q < 4; ++q) Jp[static_cast<size_t>(i)](q, c) = (rk[4 * i + q] - r[4 * i + q]) / h;
-        }
-      }
+      // Points likewise.
+      if (options_.refine_points) point_jacobians(r, Jp);
       // Normal equations: A (globals), B_i (globals x point i), C_i (point i), gradients.
       const int g = L_.globals();
       Eigen::MatrixXd A = Eigen::MatrixXd::Zero(g, g);
@@ -306,7 +442,15 @@ class Problem {
       }
       if (!improved) break;
     }
-    // Write back.
+    return iterations;
+  }
+
+  // Writes the solution back and measures it (unweighted pixels).
+  BundleResult finish(RigCalibration& rig, std::vector<BundleView>& views) const {
+    std::vector<double> r;
+    residuals(x_, offsets_, r);
+    BundleResult result;
+    result.noise = noise_;
     get_intrinsics(&x_[0], L_.distortion, options_.camera.tie_fy_to_fx, rig.camera);
     get_intrinsics(&x_[static_cast<size_t>(L_.intrinsics())], L_.distortion, options_.projector.tie_fy_to_fx, rig.projector);
     rig.prj_from_cam = pose_at(&x_[static_cast<size_t>(2 * L_.intrinsics())]);
@@ -316,10 +460,10 @@ class Problem {
       BundleView& view = views[static_cast<size_t>(v)];
       view.cam_from_board = pose_at(&x_[static_cast<size_t>(L_.view_offset(v))]);
       for (cv::Point3f& p : view.board) {
-        const cv::Vec3d q = base_[i] + offsets_[i];
+        const cv::Vec3d q = board_point(x_, i, offsets_[i]);
         p = cv::Point3f(static_cast<float>(q[0]), static_cast<float>(q[1]), static_cast<float>(q[2]));
-        ss += offsets_[i].dot(offsets_[i]);
-        sc += r[4 * i] * r[4 * i] + r[4 * i + 1] * r[4 * i + 1];
+        ss += (q - base_[i]).dot(q - base_[i]);
+        sc += (r[4 * i] * r[4 * i] + r[4 * i + 1] * r[4 * i + 1]) / (camera_scale_ * camera_scale_);
         sp += (r[4 * i + 2] * r[4 * i + 2] + r[4 * i + 3] * r[4 * i + 3]) / (projector_scale_ * projector_scale_);
         ++i;
       }
@@ -329,6 +473,7 @@ class Problem {
       sk += r[4 * base_.size() + 2 * k] * r[4 * base_.size() + 2 * k] +
             r[4 * base_.size() + 2 * k + 1] * r[4 * base_.size() + 2 * k + 1];
     }
+    sk /= corner_scale_ * corner_scale_;
     result.corner_rms_px = corner_base_.empty() ? 0.0 : std::sqrt(sk / static_cast<double>(corner_base_.size()));
     const double count = std::max<size_t>(1, base_.size());
     result.camera_rms_px = std::sqrt(sc / count);
@@ -348,10 +493,15 @@ class Problem {
   std::vector<int> view_of_corner_;
   std::vector<cv::Vec3d> corner_base_;
   std::vector<cv::Point2d> corner_obs_;
+  BoardShape shape_;
+  std::vector<double> basis_, corner_basis_;  // shape basis values per node, per corner
   std::vector<double> x_;
   std::vector<cv::Vec3d> offsets_;
   cv::Vec3d prior_{0.0, 0.0, 0.0};  // weight of each board-frame axis of a point's move
-  double projector_scale_ = 1.0;    // sqrt(projector_weight), applied to the residuals
+  NoiseLevels noise_;               // what the residuals are weighed with
+  double camera_scale_ = 1.0;       // 1 / noise_.node_px, applied to the residuals
+  double projector_scale_ = 1.0;    // sqrt(projector_weight) / noise_.node_px
+  double corner_scale_ = 1.0;       // 1 / noise_.corner_px
   std::vector<bool> free_;          // per shared parameter
 };
 
@@ -369,7 +519,23 @@ cv::Point2d project_point(const CameraIntrinsics& d, const cv::Vec3d& p) {
 
 BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, const BundleOptions& options) {
   Problem problem(rig, views, options);
-  return problem.solve(rig, views);
+  int iterations = problem.run(), rounds = 1;
+  if (options.estimate_noise) {
+    for (; rounds < options.max_noise_rounds; ++rounds) {
+      const NoiseLevels before = problem.noise(), after = problem.estimate_noise();
+      const auto settled = [](double a, double b) { return std::abs(a - b) <= 0.01 * a; };
+      if (settled(before.node_px, after.node_px) && settled(before.corner_px, after.corner_px) &&
+          settled(before.point, after.point)) {
+        break;
+      }
+      problem.set_noise(after);
+      iterations += problem.run();
+    }
+  }
+  BundleResult result = problem.finish(rig, views);
+  result.iterations = iterations;
+  result.noise_rounds = rounds;
+  return result;
 }
 
 }  // namespace gridlight::procam

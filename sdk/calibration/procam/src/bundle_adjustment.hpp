@@ -42,15 +42,36 @@ struct BundleOptions {
   double projector_weight = 1.0;  // of the projector residuals' squares
   double huber_px = 0.0;          // per node and device; 0: least squares
   int max_iterations = 60;
+  // Weigh each group of residuals (node pixels in both devices, checkerboard corners, board-point
+  // moves) by the inverse of its noise level, the levels estimated from the residuals themselves
+  // (variance component estimation: each group's sum of squares over its redundancy, re-solved
+  // until the levels settle). Without it every pixel residual counts as if its noise were 1 px
+  // and point_sigma is the prior's scale against that.
+  bool estimate_noise = false;
+  // Each view's board may bend: a polynomial height of the board coordinates (terms of degree 2
+  // to this; 0: none) that its nodes and its checkerboard corners both lie on, estimated with
+  // the rest. The nodes' own moves (point_sigma) are then about that shape.
+  int board_shape_degree = 0;
+  int max_noise_rounds = 10;
+};
+
+// Noise levels of the residual groups: those the final solve weighed with (estimated, or the
+// fixed 1 px / point_sigma when not estimated).
+struct NoiseLevels {
+  double node_px = 1.0;    // a node's pixel, in either device
+  double corner_px = 1.0;  // a checkerboard corner
+  double point = 1.0;         // a board point's move from where it was lifted (rig units)
 };
 
 struct BundleResult {
   double camera_rms_px = 0.0;
   double projector_rms_px = 0.0;
   double stereo_rms_px = 0.0;  // over both devices' residuals together
-  double point_shift_rms = 0.0;  // how far the points moved (rig units)
+  double point_shift_rms = 0.0;  // how far the points moved (rig units), the shape included
   double corner_rms_px = 0.0;    // the checkerboard corners (0 when there are none)
   int iterations = 0;
+  NoiseLevels noise;
+  int noise_rounds = 0;  // solves run for estimate_noise (1 without it)
 };
 
 BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, const BundleOptions& options);

@@ -63,6 +63,15 @@ void ProcamCalibrationOptions::check() const {
     // Points sliding on the board and no checkerboard in the adjustment: nothing fixes the scale.
     throw InvalidArgument("board_points_slide: needs refine_with_corners (the corners fix the metric scale)");
   }
+  if (estimate_noise_levels && !board_points_slide) {
+    throw InvalidArgument("estimate_noise_levels: needs board_points_slide (with a prior on all three axes the levels are not identifiable)");
+  }
+  if (estimate_noise_levels && projector_weight != 1.0) {
+    throw InvalidArgument("projector_weight: must be 1 when estimate_noise_levels is on (the estimated levels weigh the projector)");
+  }
+  if (board_shape_degree != 0 && (board_shape_degree < 2 || board_shape_degree > 6)) {
+    throw InvalidArgument("board_shape_degree: must be 0 (a planar board shape) or 2..6");
+  }
   if (distortion_coefficients != 4 && distortion_coefficients != 5) {
     throw InvalidArgument("distortion_coefficients: must be 4 (k1 k2 p1 p2) or 5 (+ k3)");
   }

@@ -288,6 +288,8 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
   bundle_options.points_slide = options.board_points_slide;
   bundle_options.projector_weight = options.projector_weight;
   bundle_options.huber_px = options.huber_px;
+  bundle_options.estimate_noise = options.estimate_noise_levels;
+  bundle_options.board_shape_degree = options.board_shape_degree;
   const auto to_bundle = [](const ProcamCalibrationOptions::LensModel& lens) {
     return procam::BundleLens{lens.tangential, lens.fix_aspect_ratio, lens.fix_principal_point};
   };
@@ -299,6 +301,7 @@ ProcamCalibration calibrate_procam(const std::vector<ProcamViewObservations>& ob
   rig.projector.distortion.resize(static_cast<size_t>(options.distortion_coefficients));
   result.stereo_rms_px = adjusted.stereo_rms_px;
   result.board_point_shift_rms = adjusted.point_shift_rms;
+  result.noise = {adjusted.noise.node_px, adjusted.noise.corner_px, adjusted.noise.point};
   timer.lap(result.timings, "bundle adjustment");
 
   std::vector<double> all_cam, all_prj, all_board;

@@ -4,6 +4,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <functional>
 #include <random>
 
 #include "gridlight/calibration/procam_calibration.hpp"
@@ -43,11 +45,24 @@ struct Synthetic {
   int wrong_labels = 0;
 };
 
+// What observe() may add to a flat board with camera noise.
+struct ObserveExtras {
+  // Height of view k's board above its plane at board point (u, v), mm: a bent board. Corners
+  // and nodes both lie on it.
+  std::function<double(int k, double u, double v)> bend;
+  double corner_noise_px = -1.0;    // < 0: noise_px
+  double projector_noise_px = 0.0;  // on the nodes' projector pixels too
+};
+
 // Corners and nodes as the images would give them, with pixel noise and some mislabelled nodes.
-Synthetic observe(const RigCalibration& rig, const BoardSpec& board, double noise_px, double wrong_fraction) {
+Synthetic observe(const RigCalibration& rig, const BoardSpec& board, double noise_px, double wrong_fraction,
+                  const ObserveExtras& extras = {}) {
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0.0, noise_px);
+  std::normal_distribution<double> corner_noise(0.0, std::max(0.0, extras.corner_noise_px));
+  std::normal_distribution<double> projector_noise(0.0, extras.projector_noise_px);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const auto height = [&](int k, double u, double v) { return extras.bend ? extras.bend(k, u, v) : 0.0; };
   Synthetic s;
   const std::vector<RigidTransform> poses = board_poses();
   for (size_t k = 0; k < poses.size(); ++k) {
@@ -55,10 +70,12 @@ Synthetic observe(const RigCalibration& rig, const BoardSpec& board, double nois
     obs.id = static_cast<int>(k) + 1;
     const RigidTransform& cam_from_board = poses[k];
     for (const cv::Point3f& p : board.corner_points()) {
-      const cv::Point2d px = project(rig.camera, cam_from_board.apply(cv::Point3d(p.x, p.y, p.z)));
+      const double z = height(static_cast<int>(k), p.x, p.y);
+      const cv::Point2d px = project(rig.camera, cam_from_board.apply(cv::Point3d(p.x, p.y, z)));
       // y drawn first: the order GCC evaluated the arguments of the former one-line call in
       // (argument order is unspecified, and clang's differs; the noise must not).
-      const double noise_y = noise(rng), noise_x = noise(rng);
+      auto& draw = extras.corner_noise_px < 0.0 ? noise : corner_noise;
+      const double noise_y = draw(rng), noise_x = draw(rng);
       obs.corners.emplace_back(static_cast<float>(px.x + noise_x), static_cast<float>(px.y + noise_y));
     }
     // Grid nodes: projector pixels every 29 px (the cropped pattern's spacing), cast onto the board
@@ -71,10 +88,25 @@ Synthetic observe(const RigCalibration& rig, const BoardSpec& board, double nois
         const cv::Vec3d ray = cam_from_prj.R * unproject(rig.projector, prj);
         const cv::Vec3d origin = cam_from_prj.t;
         const double t = normal.dot(cam_from_board.t - origin) / normal.dot(ray);
-        const cv::Vec3d X = origin + t * ray;
+        cv::Vec3d X = origin + t * ray;
+        if (extras.bend) {
+          // Where the ray meets the bent board: a few fixed-point steps of the height.
+          const RigidTransform board_from_cam = cam_from_board.inverse();
+          const cv::Vec3d o = board_from_cam.apply(origin), d = board_from_cam.R * ray;
+          cv::Vec3d on_board = board_from_cam.apply(X);
+          for (int it = 0; it < 20; ++it) {
+            const double h = height(static_cast<int>(k), on_board[0], on_board[1]);
+            on_board = o + ((h - o[2]) / d[2]) * d;
+          }
+          X = cam_from_board.apply(on_board);
+        }
         const cv::Point2d cam = project(rig.camera, cv::Point3d(X));
         if (!(cam.x > 5 && cam.y > 5 && cam.x < 635 && cam.y < 475)) continue;
         ProcamNode node{{cam.x + noise(rng), cam.y + noise(rng)}, prj, 1.0};
+        if (extras.projector_noise_px > 0.0) {
+          const double ex = projector_noise(rng), ey = projector_noise(rng);
+          node.prj_px += cv::Point2d(ex, ey);
+        }
         if (uniform(rng) < wrong_fraction) {
           node.prj_px.x += 29.0;  // one stripe off: the typical decoding error
           ++s.wrong_labels;
@@ -258,6 +290,14 @@ TEST(ProcamOptions, CheckNamesTheField) {
   expect_field(o, "corner_subpix_window");
   o = options, o.board_points_slide = true, o.refine_with_corners = false;
   expect_field(o, "board_points_slide");
+  o = options, o.board_shape_degree = 1;
+  expect_field(o, "board_shape_degree");
+  o = options, o.board_shape_degree = 7;
+  expect_field(o, "board_shape_degree");
+  o = options, o.estimate_noise_levels = true;  // without board_points_slide
+  expect_field(o, "estimate_noise_levels");
+  o = options, o.estimate_noise_levels = true, o.board_points_slide = true, o.projector_weight = 2;
+  expect_field(o, "projector_weight");
 }
 
 // The lens model's constraints hold exactly in the result, and a rig that obeys them (square
@@ -301,6 +341,59 @@ TEST(ProcamSynthetic, ResidualModelsRecoverTheRigFromNoiselessObservations) {
     EXPECT_LT(cal.stereo_rms_px, 0.01);
     expect_close(cal.rig, rig, 1e-4, 0.2, 1e-4, 0.01);
   }
+}
+
+// A board bent by up to ~2 mm, a quartic of the board coordinates that differs from view to
+// view. A planar checkerboard model puts the bend into the lenses; the shape model (each view's
+// board a polynomial height, its nodes sliding on it) finds the rig exactly.
+double quartic_bend(int k, double u, double v) {
+  const double x = (u - 60.0) / 113.0, y = (v - 96.0) / 113.0;
+  return (0.6 + 0.1 * k) * x * x - 0.4 * x * y + (0.3 - 0.05 * k) * y * y + 0.2 * x * x * y * y;
+}
+
+double principal_point_error(const RigCalibration& got, const RigCalibration& want) {
+  return std::max(std::hypot(got.camera.cx - want.camera.cx, got.camera.cy - want.camera.cy),
+                  std::hypot(got.projector.cx - want.projector.cx, got.projector.cy - want.projector.cy));
+}
+
+TEST(ProcamSynthetic, ABentBoardIsFoundByTheShapeModelNotPutIntoTheLenses) {
+  const RigCalibration rig = square_pixel_rig();
+  ObserveExtras bent;
+  bent.bend = quartic_bend;
+  const Synthetic s = observe(rig, default_model().board, 0.0, 0.0, bent);
+  const ProcamCalibration planar = calibrate_procam(s.views, rig.camera.image_size, default_model());
+  ProcamCalibrationOptions options = default_model();
+  options.board_shape_degree = 4;
+  options.board_points_slide = true;
+  const ProcamCalibration shaped = calibrate_procam(s.views, rig.camera.image_size, options);
+  EXPECT_LT(shaped.stereo_rms_px, 0.01);
+  expect_close(shaped.rig, rig, 1e-4, 0.2, 1e-4, 0.01);
+  // The planar model is off by tens of pixels on the same exact data.
+  EXPECT_GT(principal_point_error(planar.rig, rig), 20.0);  // 98 px measured
+  EXPECT_GT(planar.stereo_rms_px, 0.05);
+}
+
+// With the noise levels estimated, each residual group's level comes out as the noise it was
+// given (nodes 0.1 px in both devices, corners 0.2 px), and the board points' moves off the flat
+// board as near nothing.
+TEST(ProcamSynthetic, NoiseLevelsAreEstimatedFromTheResiduals) {
+  const RigCalibration rig = square_pixel_rig();
+  ObserveExtras extras;
+  extras.corner_noise_px = 0.2;
+  extras.projector_noise_px = 0.1;
+  const Synthetic s = observe(rig, default_model().board, 0.1, 0.0, extras);
+  ProcamCalibrationOptions options = default_model();
+  options.board_points_slide = true;
+  options.estimate_noise_levels = true;
+  const ProcamCalibration cal = calibrate_procam(s.views, rig.camera.image_size, options);
+  EXPECT_NEAR(cal.noise.node_px, 0.1, 0.015);
+  EXPECT_NEAR(cal.noise.corner_px, 0.2, 0.03);
+  EXPECT_LT(cal.noise.board_point, 0.2);
+  expect_close(cal.rig, rig, 0.02, 30.0, 0.02, 1.0);
+  // Without the estimate the levels are the fixed ones.
+  const ProcamCalibration fixed = calibrate_procam(s.views, rig.camera.image_size, default_model());
+  EXPECT_EQ(fixed.noise.node_px, 1.0);
+  EXPECT_EQ(fixed.noise.board_point, default_model().board_point_sigma);
 }
 
 TEST(ProcamOptions, BoardCornersAreInnerCornersRowByRow) {

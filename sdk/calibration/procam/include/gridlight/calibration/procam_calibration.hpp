@@ -116,6 +116,21 @@ struct ProcamCalibrationOptions {
   // place on the board free (where a projector ray meets the board is not known in advance).
   // Needs refine_with_corners for the metric scale.
   bool board_points_slide = false;
+  // Stage 7: weigh the node pixels (one level for both devices), the checkerboard corners and
+  // the board points' moves off the board each by its own noise level, estimated from the data
+  // (variance component estimation), instead of counting every pixel as 1 px of noise against
+  // board_point_sigma, which is then only the starting value. Needs board_points_slide: with a
+  // prior on all three axes the estimated levels drift with where they start (rig-a: node and
+  // point levels of 0.1-0.3 px and 0.3-0.6 mm from starts of 0.3-8 mm), so nothing fixes them.
+  // projector_weight must be 1. Off by default: see docs/calibration.md, "A bent board".
+  bool estimate_noise_levels = false;
+  // Stage 7: each view's board bends into a polynomial height of the board coordinates (terms of
+  // total degree 2 to this; 0: none) that its grid nodes and its checkerboard corners both lie
+  // on, estimated with the rest (a planar checkerboard model bends the lenses instead: on
+  // synthetic boards bent by 1 mm it moves the principal points by tens of pixels). Off by
+  // default: on rig-a it flattens the sheet of view 09 but predicts held-out boards no better
+  // (docs/calibration.md, "A bent board").
+  int board_shape_degree = 0;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -162,6 +177,14 @@ struct SkippedView {
   std::string reason;
 };
 
+// The noise level of each residual group in the final adjustment: estimated from the data with
+// ProcamCalibrationOptions::estimate_noise_levels, else the fixed 1 px and board_point_sigma.
+struct ProcamResidualNoise {
+  double node_px = 1.0;      // a grid node's pixel, in either device
+  double corner_px = 1.0;    // a checkerboard corner
+  double board_point = 1.0;  // a board point's move off where it was lifted (rig units)
+};
+
 struct ProcamCalibration {
   RigCalibration rig;
   std::vector<ProcamViewErrors> views;  // the views used, in input order
@@ -173,6 +196,7 @@ struct ProcamCalibration {
   double stereo_rms_px = 0.0;     // both devices, after the bundle adjustment
   double planar_stereo_rms_px = 0.0;  // both devices, strictly planar board (cv::stereoCalibrate)
   double board_point_shift_rms = 0.0;  // how far the bundle adjustment moved the board points
+  ProcamResidualNoise noise;           // what the bundle adjustment weighed each residual with
   int nodes_used = 0;
   int outliers_removed = 0;
   StageTimings timings;
