@@ -4,20 +4,26 @@
 //   gridlight_procam_evaluate [DATA_DIR] [VIEWS] [name=value ...]
 //
 // name=value overrides options (sigma, points, white, window, mad, rounds, k, square, corners,
-// homography, tangcam, tangprj, aspectcam, aspectprj, ppcam, ppprj, sb, subpix, pw, huber, slide);
+// homography, tangcam, tangprj, aspectcam, aspectprj, ppcam, ppprj, sb, subpix, pw, huber, slide,
+// shape (board_shape_degree), noise (estimate_noise_levels));
 // holdout=1 calibrates on all views but one and tests the rig on that one, in turn (see
 // held_out_check); loo=1 also calibrates once per left-out view, to show how well these views
 // fix each parameter; refnodes=1 replaces our decoded nodes by the reference's own correspondences
 // (camImgPts, prjImgPts, with our checkerboard corners), which tells the solver's part of a
 // difference from the node detection's; refsubset=1 keeps only those of our decoded nodes that
-// the reference kept too (our positions, its selection).
+// the reference kept too (our positions, its selection); bent=N runs the bent-board study
+// instead (bent_board_study.hpp: N synthetic draws of rig-a's layout on bent boards, each
+// calibrated with the options given and compared with the truth; bentholdout=1 adds the
+// held-out prediction of the truth and of the calibration).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include "gridlight/calibration/procam_calibration.hpp"
 #include "gridlight/calibration/procam_folder.hpp"
 #include "gridlight/calibration/rig_file.hpp"
+#include "bent_board_study.hpp"
 #include "rig_a_scan_check.hpp"
 
 using namespace gridlight;
@@ -40,14 +46,29 @@ void held_out_check(const std::string& dir, const std::vector<int>& ids, const P
     if (observe_procam_view(images, decoder, options, o).empty()) all.push_back(o);
   }
   const std::vector<cv::Point3f> model = options.board.corner_points();
-  std::vector<double> prediction, plane_rms, corner_rms, ray_gap;
-  int far = 0, total = 0;
+  std::vector<double> prediction, plane_rms, corner_rms, ray_gap, covered_prediction;
+  int far = 0, total = 0, covered_far = 0, covered_total = 0;
   std::printf("held out | corners px | projector prediction px (RMS of <= 5 px, median, > 5 px) | plane mm\n");
   for (size_t k = 0; k < all.size(); ++k) {
     std::vector<ProcamViewObservations> subset = all;
     subset.erase(subset.begin() + static_cast<std::ptrdiff_t>(k));
     const RigCalibration rig = calibrate_procam(subset, {640, 480}, options).rig;
     const ProcamViewObservations& test = all[k];
+    // Where the other views' nodes fall in each device: a held-out node is "covered" when the
+    // rig was fitted to nodes near it in both (a stripe spacing in the projector, 20 px in the
+    // camera); the rest tests how a model extrapolates past its data.
+    std::vector<cv::Point2d> trained_cam, trained_prj;
+    for (const ProcamViewObservations& o : subset) {
+      for (const ProcamNode& n : o.nodes) {
+        if (n.white_fraction >= 0.6) trained_cam.push_back(n.cam_px), trained_prj.push_back(n.prj_px);
+      }
+    }
+    const auto near_any = [](const std::vector<cv::Point2d>& set, const cv::Point2d& p, double r) {
+      for (const cv::Point2d& q : set) {
+        if (std::abs(q.x - p.x) <= r && std::abs(q.y - p.y) <= r) return true;
+      }
+      return false;
+    };
     cv::Vec3d rvec, tvec;
     cv::solvePnP(model, test.corners, cv::Mat(rig.camera.K()), rig.camera.distortion_mat(), rvec, tvec);
     std::vector<cv::Point2f> back;
@@ -68,6 +89,11 @@ void held_out_check(const std::string& dir, const std::vector<int>& ids, const P
       const cv::Point2d predicted = project(rig.projector, cv::Point3d(in_projector[0], in_projector[1], in_projector[2]));
       errors.push_back(cv::norm(predicted - n.prj_px));
       if (errors.back() <= 5.0) inliers.push_back(errors.back() * errors.back());
+      if (near_any(trained_prj, n.prj_px, 29.0) && near_any(trained_cam, n.cam_px, 20.0)) {
+        ++covered_total;
+        if (errors.back() <= 5.0) covered_prediction.push_back(errors.back() * errors.back());
+        else ++covered_far;
+      }
       points.push_back(triangulate(rig, n.cam_px, n.prj_px));
       // How far the two rays miss each other, as pixels in both devices: the epipolar
       // consistency, which no board shape or pose enters.
@@ -98,6 +124,8 @@ void held_out_check(const std::string& dir, const std::vector<int>& ids, const P
               "triangulation %.3f px, plane %.3f mm\n",
               root_mean_square(corner_rms, false), root_mean_square(prediction, true), far, total,
               root_mean_square(ray_gap, true), root_mean_square(plane_rms, false));
+  std::printf("held-out nodes the other views cover in both devices: projector prediction %.3f px (%d of %d nodes > 5 px)\n",
+              root_mean_square(covered_prediction, true), covered_far, covered_total);
 }
 
 }  // namespace
@@ -112,6 +140,8 @@ int main(int argc, char** argv) {
   options.projector_size = info.projector_size;
   options.canvas_size = cropped_canvas_size(info.projector_size);
   bool leave_one_out = false, reference_nodes = false, reference_subset = false, hold_out = false;
+  int bent_draws = 0;
+  bool bent_holdout = false;
   // Option overrides for studying the method: name=value after the data folder and view list.
   for (int a = 3; a < argc; ++a) {
     const std::string arg = argv[a];
@@ -133,6 +163,8 @@ int main(int argc, char** argv) {
     else if (key == "refnodes") reference_nodes = value != 0.0;
     else if (key == "refsubset") reference_subset = value != 0.0;
     else if (key == "holdout") hold_out = value != 0.0;
+    else if (key == "bent") bent_draws = static_cast<int>(value);
+    else if (key == "bentholdout") bent_holdout = value != 0.0;
     else if (key == "tangcam") options.camera_lens.tangential = value != 0.0;
     else if (key == "tangprj") options.projector_lens.tangential = value != 0.0;
     else if (key == "aspectcam") options.camera_lens.fix_aspect_ratio = value != 0.0;
@@ -143,6 +175,8 @@ int main(int argc, char** argv) {
     else if (key == "subpix") options.corner_subpix_window = static_cast<int>(value);
     else if (key == "pw") options.projector_weight = value;
     else if (key == "huber") options.huber_px = value;
+    else if (key == "shape") options.board_shape_degree = static_cast<int>(value);
+    else if (key == "noise") options.estimate_noise_levels = value != 0.0;
     else if (key == "slide") options.board_points_slide = value != 0.0;
     else std::fprintf(stderr, "unknown option %s\n", key.c_str());
   }
@@ -150,6 +184,17 @@ int main(int argc, char** argv) {
     std::printf("view %02d: %zu corners, %d nodes decoded %s\n", o.id, o.corners.size(), o.decoded_nodes,
                 reason.c_str());
   };
+  if (bent_draws > 0) {
+    // The bent-board study alone (bent_board_study.hpp): synthetic, rig-a's layout.
+    const GridDecoder decoder(make_pattern(options.projector_size, options.canvas_size), options.decoder);
+    std::vector<ProcamViewObservations> observations;
+    for (const ProcamViewImages& images : load_procam_views(dir, ids)) {
+      ProcamViewObservations o;
+      if (observe_procam_view(images, decoder, options, o).empty()) observations.push_back(std::move(o));
+    }
+    bent_board::run(observations, options, bent_draws, bent_holdout);
+    return 0;
+  }
   // The reference's own correspondences per view of its `sets` (views 1-8 of rig-a).
   const std::vector<std::vector<ProcamNode>> ref_nodes = rig_a_check::reference_nodes(dir);
   std::vector<std::vector<cv::Point2f>> ref_corners;  // our corners in the reference's views
@@ -197,6 +242,9 @@ int main(int argc, char** argv) {
     cal = calibrate_procam(load_procam_views(dir, ids), options, progress);
   }
   std::printf("%s\n%s\n", cal.summary().c_str(), cal.timings.summary().c_str());
+  std::printf("noise levels weighed with: nodes %.3f px, corners %.3f px, board points %.3f mm; "
+              "points moved %.3f mm RMS\n",
+              cal.noise.node_px, cal.noise.corner_px, cal.noise.board_point, cal.board_point_shift_rms);
   for (const ProcamViewErrors& v : cal.views) {
     std::printf("view %02d board %.3f cam %.3f prj %.3f stereo %.3f nodes %d/%d/%d\n", v.id, v.board_rms_px,
                 v.camera_rms_px, v.projector_rms_px, v.stereo_rms_px, v.nodes_used, v.nodes_bright, v.nodes_decoded);
@@ -233,6 +281,9 @@ int main(int argc, char** argv) {
     std::printf("%-9s view 09 plane RMS %.3f mm (%d of %zu nodes) | view 10 cylinder RMS %.3f mm, radius %.1f mm (%d of %zu nodes)\n",
                 k == 0 ? "ours" : "reference", planes[k].rms, planes[k].inliers, sheet.size(), cylinders[k].rms,
                 cylinders[k].radius, cylinders[k].inliers, cylinder.size());
+    const rig_a_check::SheetFlatness flat = rig_a_check::sheet_flatness(rig_a_check::triangulate_nodes(rig, sheet));
+    std::printf("%-9s view 09 over all nodes within 2 mm: RMS %.3f mm (%d nodes), of which a bowl %.3f mm\n",
+                k == 0 ? "ours" : "reference", flat.rms_mm, flat.points, flat.bowl_mm);
   }
   const double scale = rig_a_check::scale_to_reference(dir, ours);
   std::printf("scale: our reconstruction / the reference's = %.4f\n", scale);

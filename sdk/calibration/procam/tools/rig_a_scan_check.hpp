@@ -39,6 +39,46 @@ inline std::vector<cv::Point3d> triangulate_nodes(const RigCalibration& rig, con
   return points;
 }
 
+// How flat a scanned sheet comes out, over all its nodes rather than the fit's inliers (a fit
+// that trims at 3 MAD-sigma trims more of a tighter set): the RMS distance from the fitted plane
+// of every point within `max_mm` of it, and the part of those distances a quadratic of the
+// in-plane coordinates explains (a bowl: what a calibration error makes of a flat sheet; the
+// rest is the nodes' noise and the sheet's own small-scale shape).
+struct SheetFlatness {
+  double rms_mm = 0.0;
+  double bowl_mm = 0.0;
+  int points = 0;
+};
+
+inline SheetFlatness sheet_flatness(const std::vector<cv::Point3d>& points, double max_mm = 2.0) {
+  SheetFlatness out;
+  if (points.size() < 6) return out;
+  const PlaneFit plane = fit_plane(points);
+  cv::Vec3d a = plane.normal.cross(cv::Vec3d(1, 0, 0));
+  if (cv::norm(a) < 1e-6) a = plane.normal.cross(cv::Vec3d(0, 1, 0));
+  a /= cv::norm(a);
+  const cv::Vec3d b = plane.normal.cross(a);
+  cv::Point3d centre(0, 0, 0);
+  for (const cv::Point3d& p : points) centre += p;
+  centre *= 1.0 / static_cast<double>(points.size());
+  cv::Mat A(0, 6, CV_64F), h(0, 1, CV_64F);
+  for (const cv::Point3d& p : points) {
+    const cv::Vec3d q(p.x - centre.x, p.y - centre.y, p.z - centre.z);
+    const double d = plane.normal.dot(cv::Vec3d(p.x, p.y, p.z)) - plane.offset;
+    if (std::abs(d) > max_mm) continue;
+    const double u = a.dot(q) / 100.0, v = b.dot(q) / 100.0;
+    A.push_back(cv::Mat((cv::Mat_<double>(1, 6) << 1, u, v, u * u, u * v, v * v)));
+    h.push_back(d);
+  }
+  out.points = A.rows;
+  if (A.rows < 6) return out;
+  cv::Mat x;
+  cv::solve(A, h, x, cv::DECOMP_SVD);
+  out.rms_mm = cv::norm(h) / std::sqrt(static_cast<double>(A.rows));
+  out.bowl_mm = cv::norm(A * x) / std::sqrt(static_cast<double>(A.rows));
+  return out;
+}
+
 // How much larger `rig` reconstructs than the reference calibration: the reference's own nodes
 // (camImgPts, prjImgPts of views 1-8) triangulated with `rig`, against the same nodes in the
 // reference's camera frame (worldPts), compared by their spread (distances to each view's first
