@@ -35,6 +35,7 @@ struct CalibrateArgs {
   std::string board;      // COLSxROWS squares, empty: calib-info.yml
   double square = 0.0;    // 0: calib-info.yml
   std::string views;      // empty: calib-info.yml's sets, else 1..99 that exist
+  int bent_board = 0;     // > 0: the bent-board model of that polynomial degree
 };
 
 std::string sibling(const std::string& rig_path, const std::string& suffix) {
@@ -50,6 +51,13 @@ int run_calibrate(const CalibrateArgs& a) {
   if (!a.board.empty()) options.board.squares = parse_size(a.board, "--board");
   if (a.square > 0.0) options.board.square_size = a.square;
   options.projector_size = parse_size(a.projector, "--projector");
+  if (a.bent_board > 0) {
+    // The bent-board model: each view's board a polynomial height, points sliding on it, noise
+    // levels estimated (docs/calibration.md, "A bent board").
+    options.board_shape_degree = a.bent_board;
+    options.board_points_slide = true;
+    options.estimate_noise_levels = true;
+  }
   if (!a.canvas.empty()) options.canvas_size = parse_size(a.canvas, "--canvas");
   if (!info.projector_size.empty() && info.projector_size != options.projector_size) {
     std::fprintf(stderr, "warning: --projector %dx%d differs from calib-info.yml (%dx%d)\n", options.projector_size.width,
@@ -90,6 +98,10 @@ int run_calibrate(const CalibrateArgs& a) {
                 v.projector_rms_px, v.stereo_rms_px, v.nodes_used, v.nodes_decoded);
   }
   std::printf("%s\n", cal.summary().c_str());
+  if (a.bent_board > 0) {
+    std::printf("bent board of degree %d: noise levels nodes %.3f px, corners %.3f px, board points %.3f %s\n",
+                a.bent_board, cal.noise.node_px, cal.noise.corner_px, cal.noise.board_point, cal.rig.units.c_str());
+  }
   const RigCalibration& rig = cal.rig;
   std::printf("camera    f (%.2f, %.2f) c (%.2f, %.2f)\nprojector f (%.2f, %.2f) c (%.2f, %.2f)\nT (%.2f, %.2f, %.2f) %s\n",
               rig.camera.fx, rig.camera.fy, rig.camera.cx, rig.camera.cy, rig.projector.fx, rig.projector.fy,
@@ -122,6 +134,10 @@ const Registration registration("calibrate", [](CLI::App& app) -> std::function<
   sub->add_option("--board", args->board, "checkerboard squares COLSxROWS, e.g. 7x10 (default: calib-info.yml)");
   sub->add_option("--square", args->square, "square size in mm (default: calib-info.yml)")->check(CLI::PositiveNumber);
   sub->add_option("--views", args->views, "views to use, e.g. 1-8 or 1,3,5 (default: calib-info.yml's sets)");
+  sub->add_option("--bent-board", args->bent_board,
+                  "model each view's board as bent: a polynomial height of this degree (2-6), board points "
+                  "sliding on it, noise levels estimated (default: planar board with a 1 mm point prior)")
+      ->check(CLI::Range(2, 6));
   return [args]() { return run_calibrate(*args); };
 });
 

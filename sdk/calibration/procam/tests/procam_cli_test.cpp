@@ -122,6 +122,32 @@ TEST_F(CalibrateCli, WritesTheLibrarysRigInBothFormatsAndThePlot) {
   }
 }
 
+// --bent-board N is the library's bent-board model (shape of degree N, sliding points, noise
+// levels estimated), reported with its levels; an out-of-range degree is refused.
+TEST_F(CalibrateCli, BentBoardIsTheLibrarysShapeModel) {
+  const fs::path rig_path = dir_ / "rig.yml";
+  const CliRun r = run("--projector 800x600 --canvas 1920x1440 --views 1-4 --bent-board 3 \"" + kRigA + "\" --out \"" +
+                    rig_path.string() + "\"");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("bent board of degree 3: noise levels nodes"), std::string::npos) << r.out;
+  ProcamCalibrationOptions options;
+  options.board = read_procam_folder_info(kRigA).board;
+  options.projector_size = {800, 600};
+  options.canvas_size = {1920, 1440};
+  options.board_shape_degree = 3;
+  options.board_points_slide = options.estimate_noise_levels = true;
+  const RigCalibration expected = calibrate_procam(load_procam_views(kRigA, {1, 2, 3, 4}), options).rig;
+  const RigCalibration got = load_rig(rig_path.string()).rig;
+  EXPECT_NEAR(got.camera.fx, expected.camera.fx, 1e-6 * expected.camera.fx);
+  EXPECT_NEAR(got.camera.cx, expected.camera.cx, 1e-6);
+  EXPECT_NEAR(got.projector.cy, expected.projector.cy, 1e-6);
+  EXPECT_LT(cv::norm(got.prj_from_cam.t - expected.prj_from_cam.t), 1e-6);
+
+  const CliRun bad = run("--projector 800x600 --bent-board 9 \"" + kRigA + "\" --out \"" + rig_path.string() + "x\"");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE((bad.out + bad.err).find("--bent-board"), std::string::npos) << bad.out << bad.err;
+}
+
 TEST_F(CalibrateCli, WrongBoardSizeExitsOneNamingEverySkippedView) {
   const CliRun r = run("--projector 800x600 --canvas 1920x1440 --board 8x10 --views 1-3 \"" + kRigA + "\" --out \"" +
                     (dir_ / "rig.yml").string() + "\"");
