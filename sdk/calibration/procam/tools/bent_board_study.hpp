@@ -23,7 +23,7 @@ namespace gridlight::bent_board {
 // board sizes, scaled to `rms_mm` over the board's area.
 class HeightField {
  public:
-  HeightField(std::mt19937& rng, double rms_mm, int max_order) : max_order_(max_order) {
+  HeightField(std::mt19937& rng, double rms_mm, int max_order) {
     std::normal_distribution<double> amplitude(0.0, 1.0);
     std::uniform_real_distribution<double> phase(0.0, 2.0 * CV_PI);
     for (int a = 1; a <= max_order; ++a) {
@@ -53,7 +53,6 @@ class HeightField {
     }
     return h;
   }
-  int max_order_;
   std::vector<Term> terms_;
   double scale_ = 1.0;
 };
