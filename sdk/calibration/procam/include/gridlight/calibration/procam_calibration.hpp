@@ -120,16 +120,16 @@ struct ProcamCalibrationOptions {
   // the board points' moves off the board each by its own noise level, estimated from the data
   // (variance component estimation), instead of counting every pixel as 1 px of noise against
   // board_point_sigma, which is then only the starting value. Needs board_points_slide: with a
-  // prior on all three axes the estimated levels drift with where they start (rig-a: node and
-  // point levels of 0.1-0.3 px and 0.3-0.6 mm from starts of 0.3-8 mm), so nothing fixes them.
+  // prior on all three axes the estimated levels stay near where they start (rig-a: node and
+  // point levels of 0.10-0.32 px and 0.26-0.63 mm from starts of 0.3-8 mm): nothing fixes them.
   // projector_weight must be 1. Off by default: see docs/calibration.md, "A bent board".
   bool estimate_noise_levels = false;
   // Stage 7: each view's board bends into a polynomial height of the board coordinates (terms of
   // total degree 2 to this; 0: none) that its grid nodes and its checkerboard corners both lie
   // on, estimated with the rest (a planar checkerboard model bends the lenses instead: on
   // synthetic boards bent by 1 mm it moves the principal points by tens of pixels). Off by
-  // default: on rig-a it flattens the sheet of view 09 but predicts held-out boards no better
-  // (docs/calibration.md, "A bent board").
+  // default: on rig-a, with sliding points, it flattens the sheet of view 09 but predicts
+  // held-out boards worse (docs/calibration.md, "A bent board").
   int board_shape_degree = 0;
 
   // Throws InvalidArgument naming the field.
