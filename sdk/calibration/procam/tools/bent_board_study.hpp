@@ -104,8 +104,10 @@ inline void predict_view(const RigCalibration& rig, const ProcamViewObservations
 // Runs the study for `seeds` draws and prints, per draw and as RMS over the draws, the errors of
 // the calibration with `options` against the truth, and the held-out prediction of the truth
 // and of the calibration (holdout: one calibration per view left out; slow).
+// motion_mm > 0: the board also moves between the two captures of a view (sigma motion_mm along
+// its normal and 0.2 deg of turn): the grid is seen at that pose, the corners at the first.
 inline void run(const std::vector<ProcamViewObservations>& real, const ProcamCalibrationOptions& options,
-                int seeds, bool holdout, double node_px = 0.09, double corner_px = 0.136) {
+                int seeds, bool holdout, double motion_mm = 0.0, double node_px = 0.09, double corner_px = 0.136) {
   // The truth: rig-a's calibration with the default model (a plausible rig and board poses).
   ProcamCalibrationOptions truth_options;
   truth_options.board = options.board, truth_options.projector_size = options.projector_size;
@@ -147,7 +149,16 @@ inline void run(const std::vector<ProcamViewObservations>& real, const ProcamCal
       const HeightField own(rng, 0.6, 3);
       const auto height = [&](double u, double v) { return shared(u, v) + own(u, v); };
       const RigidTransform& cam_from_board = truth_cal.cam_from_board[k];
-      const RigidTransform board_from_cam = cam_from_board.inverse();
+      RigidTransform grid_from_board = cam_from_board;  // the board's pose at the grid capture
+      if (motion_mm > 0.0) {
+        std::normal_distribution<double> unit(0.0, 1.0);
+        const double turn_x = unit(rng), turn_y = unit(rng), turn_z = unit(rng), along = unit(rng);
+        const cv::Vec3d normal(cam_from_board.R(0, 2), cam_from_board.R(1, 2), cam_from_board.R(2, 2));
+        const RigidTransform turn =
+            RigidTransform::from_rodrigues(cv::Vec3d(turn_x, turn_y, turn_z) * (0.2 * CV_PI / 180.0), cv::Vec3d(0, 0, 0));
+        grid_from_board = {turn.R * cam_from_board.R, cam_from_board.t + normal * (motion_mm * along)};
+      }
+      const RigidTransform board_from_cam = grid_from_board.inverse();
       ProcamViewObservations o = real[k];
       o.corners.clear();
       for (const cv::Point3f& p : options.board.corner_points()) {
@@ -165,7 +176,7 @@ inline void run(const std::vector<ProcamViewObservations>& real, const ProcamCal
         cv::Vec3d X;
         double h = 0.0;
         for (int it = 0; it < 10; ++it) X = origin + ((h - origin[2]) / ray[2]) * ray, h = height(X[0], X[1]);
-        const cv::Vec3d in_cam = cam_from_board.apply(X);
+        const cv::Vec3d in_cam = grid_from_board.apply(X);
         const cv::Point2d c = project(truth.camera, cv::Point3d(in_cam[0], in_cam[1], in_cam[2]));
         const double ex = node_noise(rng), ey = node_noise(rng);
         o.nodes.push_back({{c.x + ex, c.y + ey}, n.prj_px, n.white_fraction});

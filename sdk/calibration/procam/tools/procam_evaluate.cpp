@@ -14,7 +14,8 @@
 // the reference kept too (our positions, its selection); bent=N runs the bent-board study
 // instead (bent_board_study.hpp: N synthetic draws of rig-a's layout on bent boards, each
 // calibrated with the options given and compared with the truth; bentholdout=1 adds the
-// held-out prediction of the truth and of the calibration).
+// held-out prediction of the truth and of the calibration; bentmotion=MM also moves each board
+// between its two captures, MM sigma along its normal).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -141,6 +142,7 @@ int main(int argc, char** argv) {
   options.canvas_size = cropped_canvas_size(info.projector_size);
   bool leave_one_out = false, reference_nodes = false, reference_subset = false, hold_out = false;
   int bent_draws = 0;
+  double bent_motion = 0.0;
   bool bent_holdout = false;
   // Option overrides for studying the method: name=value after the data folder and view list.
   for (int a = 3; a < argc; ++a) {
@@ -165,6 +167,7 @@ int main(int argc, char** argv) {
     else if (key == "holdout") hold_out = value != 0.0;
     else if (key == "bent") bent_draws = static_cast<int>(value);
     else if (key == "bentholdout") bent_holdout = value != 0.0;
+    else if (key == "bentmotion") bent_motion = value;
     else if (key == "tangcam") options.camera_lens.tangential = value != 0.0;
     else if (key == "tangprj") options.projector_lens.tangential = value != 0.0;
     else if (key == "aspectcam") options.camera_lens.fix_aspect_ratio = value != 0.0;
@@ -192,7 +195,7 @@ int main(int argc, char** argv) {
       ProcamViewObservations o;
       if (observe_procam_view(images, decoder, options, o).empty()) observations.push_back(std::move(o));
     }
-    bent_board::run(observations, options, bent_draws, bent_holdout);
+    bent_board::run(observations, options, bent_draws, bent_holdout, bent_motion);
     return 0;
   }
   // The reference's own correspondences per view of its `sets` (views 1-8 of rig-a).
