@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "gridlight/calibration/procam_calibration.hpp"
+#include "held_out_prediction.hpp"
 
 namespace gridlight::bent_board {
 
@@ -82,20 +83,11 @@ inline Errors compare(const RigCalibration& got, const RigCalibration& truth, co
   return e;
 }
 
-// The held-out test of procam_evaluate on one view: its board pose from its corners alone, each
-// bright node lifted onto that plane and projected into the projector. Adds the squared errors
-// up to 5 px to `sum` and counts them in `n`, the rest in `far`.
+// The held-out test on one view (held_out_prediction.hpp): adds the squared errors up to 5 px to
+// `sum` and counts them in `n`, the rest in `far`.
 inline void predict_view(const RigCalibration& rig, const ProcamViewObservations& test, const BoardSpec& board,
                          double& sum, int& n, int& far) {
-  cv::Vec3d rvec, tvec;
-  cv::solvePnP(board.corner_points(), test.corners, cv::Mat(rig.camera.K()), rig.camera.distortion_mat(), rvec, tvec);
-  const RigidTransform cam_from_board = RigidTransform::from_rodrigues(rvec, tvec);
-  const cv::Vec3d normal(cam_from_board.R(0, 2), cam_from_board.R(1, 2), cam_from_board.R(2, 2));
-  for (const ProcamNode& node : test.nodes) {
-    if (node.white_fraction < 0.6) continue;
-    const cv::Vec3d ray = unproject(rig.camera, node.cam_px);
-    const cv::Vec3d X = rig.prj_from_cam.apply(ray * (normal.dot(cam_from_board.t) / normal.dot(ray)));
-    const double e = cv::norm(project(rig.projector, cv::Point3d(X[0], X[1], X[2])) - node.prj_px);
+  for (double e : held_out::predict_view(rig, test, board).errors) {
     if (e <= 5.0) sum += e * e, ++n;
     else ++far;
   }

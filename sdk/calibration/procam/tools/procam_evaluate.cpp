@@ -25,6 +25,7 @@
 #include "gridlight/calibration/procam_folder.hpp"
 #include "gridlight/calibration/rig_file.hpp"
 #include "bent_board_study.hpp"
+#include "held_out_prediction.hpp"
 #include "rig_a_scan_check.hpp"
 
 using namespace gridlight;
@@ -32,11 +33,8 @@ using namespace gridlight;
 namespace {
 
 // Calibrates on all views but one and tests the rig on that one, for each view in turn: the
-// test depends on no reference and cannot be lowered by fitting more freely. The held-out
-// board pose comes from its checkerboard alone (the rig's camera, cv::solvePnP); each bright
-// node's camera pixel is lifted onto that board plane and projected into the projector, against
-// the projector pixel the node really is: the whole rig (both intrinsics and prj_from_cam) must
-// be right for this to land. The same nodes triangulated with the rig must also lie on a plane.
+// test depends on no reference and cannot be lowered by fitting more freely. The prediction is
+// held_out_prediction.hpp's; the same nodes triangulated with the rig must also lie on a plane.
 // The test nodes are the same for every variant (white-light level >= 0.6, nothing else);
 // mislabelled ones land stripes (>= 20 px) off, so errors above 5 px are counted, not averaged.
 void held_out_check(const std::string& dir, const std::vector<int>& ids, const ProcamCalibrationOptions& options) {
@@ -46,7 +44,6 @@ void held_out_check(const std::string& dir, const std::vector<int>& ids, const P
     ProcamViewObservations o;
     if (observe_procam_view(images, decoder, options, o).empty()) all.push_back(o);
   }
-  const std::vector<cv::Point3f> model = options.board.corner_points();
   std::vector<double> prediction, plane_rms, corner_rms, ray_gap, covered_prediction;
   int far = 0, total = 0, covered_far = 0, covered_total = 0;
   std::printf("held out | corners px | projector prediction px (RMS of <= 5 px, median, > 5 px) | plane mm\n");
@@ -70,29 +67,17 @@ void held_out_check(const std::string& dir, const std::vector<int>& ids, const P
       }
       return false;
     };
-    cv::Vec3d rvec, tvec;
-    cv::solvePnP(model, test.corners, cv::Mat(rig.camera.K()), rig.camera.distortion_mat(), rvec, tvec);
-    std::vector<cv::Point2f> back;
-    cv::projectPoints(model, rvec, tvec, cv::Mat(rig.camera.K()), rig.camera.distortion_mat(), back);
-    double sc = 0.0;
-    for (size_t i = 0; i < back.size(); ++i) sc += std::pow(cv::norm(back[i] - test.corners[i]), 2);
-    corner_rms.push_back(std::sqrt(sc / static_cast<double>(back.size())));
-    const RigidTransform cam_from_board = RigidTransform::from_rodrigues(rvec, tvec);
-    const cv::Vec3d normal(cam_from_board.R(0, 2), cam_from_board.R(1, 2), cam_from_board.R(2, 2));
-    std::vector<double> errors, inliers;
+    const held_out::ViewPrediction predicted = held_out::predict_view(rig, test, options.board);
+    corner_rms.push_back(predicted.corner_rms_px);
+    const std::vector<double>& errors = predicted.errors;
+    std::vector<double> inliers;
     std::vector<cv::Point3d> points;
-    for (const ProcamNode& n : test.nodes) {
-      if (n.white_fraction < 0.6) continue;
-      const cv::Vec3d ray = unproject(rig.camera, n.cam_px);
-      const double s = normal.dot(cam_from_board.t) / normal.dot(ray);
-      const cv::Vec3d on_board = ray * s;
-      const cv::Vec3d in_projector = rig.prj_from_cam.apply(on_board);
-      const cv::Point2d predicted = project(rig.projector, cv::Point3d(in_projector[0], in_projector[1], in_projector[2]));
-      errors.push_back(cv::norm(predicted - n.prj_px));
-      if (errors.back() <= 5.0) inliers.push_back(errors.back() * errors.back());
+    for (size_t i = 0; i < errors.size(); ++i) {
+      const ProcamNode& n = *predicted.nodes[i];
+      if (errors[i] <= 5.0) inliers.push_back(errors[i] * errors[i]);
       if (near_any(trained_prj, n.prj_px, 29.0) && near_any(trained_cam, n.cam_px, 20.0)) {
         ++covered_total;
-        if (errors.back() <= 5.0) covered_prediction.push_back(errors.back() * errors.back());
+        if (errors[i] <= 5.0) covered_prediction.push_back(errors[i] * errors[i]);
         else ++covered_far;
       }
       points.push_back(triangulate(rig, n.cam_px, n.prj_px));
@@ -102,7 +87,7 @@ void held_out_check(const std::string& dir, const std::vector<int>& ids, const P
       const cv::Vec3d Xp = rig.prj_from_cam.apply(cv::Vec3d(X.x, X.y, X.z));
       const double ec = cv::norm(project(rig.camera, X) - n.cam_px);
       const double ep = cv::norm(project(rig.projector, cv::Point3d(Xp[0], Xp[1], Xp[2])) - n.prj_px);
-      if (errors.back() <= 5.0) ray_gap.push_back(0.5 * (ec * ec + ep * ep));
+      if (errors[i] <= 5.0) ray_gap.push_back(0.5 * (ec * ec + ep * ep));
     }
     const int off = static_cast<int>(errors.size() - inliers.size());
     far += off, total += static_cast<int>(errors.size());
