@@ -519,9 +519,9 @@ cv::Point2d project_point(const CameraIntrinsics& d, const cv::Vec3d& p) {
 
 BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, const BundleOptions& options) {
   Problem problem(rig, views, options);
-  int iterations = problem.run(), rounds = 1;
+  int iterations = problem.run();
   if (options.estimate_noise) {
-    for (; rounds < options.max_noise_rounds; ++rounds) {
+    for (int round = 1; round < options.max_noise_rounds; ++round) {
       const NoiseLevels before = problem.noise(), after = problem.estimate_noise();
       const auto settled = [](double a, double b) { return std::abs(a - b) <= 0.01 * a; };
       if (settled(before.node_px, after.node_px) && settled(before.corner_px, after.corner_px) &&
@@ -534,7 +534,6 @@ BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, 
   }
   BundleResult result = problem.finish(rig, views);
   result.iterations = iterations;
-  result.noise_rounds = rounds;
   return result;
 }
 

@@ -48,11 +48,11 @@ struct BundleOptions {
   // until the levels settle). Without it every pixel residual counts as if its noise were 1 px
   // and point_sigma is the prior's scale against that.
   bool estimate_noise = false;
+  int max_noise_rounds = 10;
   // Each view's board may bend: a polynomial height of the board coordinates (terms of degree 2
   // to this; 0: none) that its nodes and its checkerboard corners both lie on, estimated with
   // the rest. The nodes' own moves (point_sigma) are then about that shape.
   int board_shape_degree = 0;
-  int max_noise_rounds = 10;
 };
 
 // Noise levels of the residual groups: those the final solve weighed with (estimated, or the
@@ -60,7 +60,7 @@ struct BundleOptions {
 struct NoiseLevels {
   double node_px = 1.0;    // a node's pixel, in either device
   double corner_px = 1.0;  // a checkerboard corner
-  double point = 1.0;         // a board point's move from where it was lifted (rig units)
+  double point = 1.0;      // a board point's move from where it was lifted (rig units)
 };
 
 struct BundleResult {
@@ -70,8 +70,7 @@ struct BundleResult {
   double point_shift_rms = 0.0;  // how far the points moved (rig units), the shape included
   double corner_rms_px = 0.0;    // the checkerboard corners (0 when there are none)
   int iterations = 0;
-  NoiseLevels noise;
-  int noise_rounds = 0;  // solves run for estimate_noise (1 without it)
+  NoiseLevels noise;  // what the final solve weighed the residuals with
 };
 
 BundleResult bundle_adjust(RigCalibration& rig, std::vector<BundleView>& views, const BundleOptions& options);
