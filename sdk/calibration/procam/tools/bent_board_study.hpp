@@ -62,6 +62,10 @@ struct Errors {
   double camera_c_px = 0, projector_c_px = 0, camera_f_pct = 0, projector_f_pct = 0, r_deg = 0, t_pct = 0;
   double depth_permille = 0;  // 3D error of triangulated test points, per mille of their depth
 };
+// Every figure of Errors, for sums and RMS over the draws.
+constexpr double Errors::*kErrorFields[] = {&Errors::camera_c_px,  &Errors::projector_c_px, &Errors::camera_f_pct,
+                                            &Errors::projector_f_pct, &Errors::r_deg, &Errors::t_pct,
+                                            &Errors::depth_permille};
 
 inline Errors compare(const RigCalibration& got, const RigCalibration& truth, const std::vector<cv::Point3d>& test) {
   Errors e;
@@ -120,12 +124,7 @@ inline void run(const std::vector<ProcamViewObservations>& real, const ProcamCal
       }
     }
   }
-  Errors total;
-  const auto add = [](Errors& a, const Errors& b) {
-    a.camera_c_px += b.camera_c_px * b.camera_c_px, a.projector_c_px += b.projector_c_px * b.projector_c_px;
-    a.camera_f_pct += b.camera_f_pct * b.camera_f_pct, a.projector_f_pct += b.projector_f_pct * b.projector_f_pct;
-    a.r_deg += b.r_deg * b.r_deg, a.t_pct += b.t_pct * b.t_pct, a.depth_permille += b.depth_permille * b.depth_permille;
-  };
+  Errors total;  // sums of squares over the draws
   const auto print = [](const char* what, const Errors& e) {
     std::printf("%s: camera c %.1f px, projector c %.1f px, camera f %.2f%%, projector f %.2f%%, R %.3f deg, "
                 "|T| %.2f%%, depth %.2f per mille\n",
@@ -177,7 +176,7 @@ inline void run(const std::vector<ProcamViewObservations>& real, const ProcamCal
     }
     const ProcamCalibration cal = calibrate_procam(bent, {640, 480}, options);
     const Errors e = compare(cal.rig, truth, test);
-    add(total, e);
+    for (double Errors::*f : kErrorFields) total.*f += (e.*f) * (e.*f);
     char what[64];
     std::snprintf(what, sizeof(what), "draw %d", seed);
     print(what, e);
@@ -195,10 +194,7 @@ inline void run(const std::vector<ProcamViewObservations>& real, const ProcamCal
     }
   }
   Errors rms;
-  rms.camera_c_px = std::sqrt(total.camera_c_px / seeds), rms.projector_c_px = std::sqrt(total.projector_c_px / seeds);
-  rms.camera_f_pct = std::sqrt(total.camera_f_pct / seeds), rms.projector_f_pct = std::sqrt(total.projector_f_pct / seeds);
-  rms.r_deg = std::sqrt(total.r_deg / seeds), rms.t_pct = std::sqrt(total.t_pct / seeds);
-  rms.depth_permille = std::sqrt(total.depth_permille / seeds);
+  for (double Errors::*f : kErrorFields) rms.*f = std::sqrt(total.*f / seeds);
   print("bent-board study, RMS over the draws", rms);
 }
 
