@@ -19,7 +19,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 
 #include "gridlight/calibration/procam_calibration.hpp"
 #include "gridlight/calibration/procam_folder.hpp"
