@@ -4,6 +4,7 @@ gridlight_add_library(gridlight_tracking
   SOURCES
     src/tracking_state.cpp
     src/frame_check.cpp
+    src/appearance_check.cpp
     src/surface_map.cpp
     src/surface_map_file.cpp
     src/pose_estimator.cpp
@@ -33,7 +34,7 @@ gridlight_set_warnings(gridlight_track_synthetic_eval)
 
 gridlight_add_test(tracking_test
   SOURCES tests/surface_map_test.cpp tests/session_test.cpp tests/pose_smoother_test.cpp tests/guided_matching_test.cpp
-    tests/planar_twin_test.cpp tests/cluster_seed_test.cpp
+    tests/planar_twin_test.cpp tests/cluster_seed_test.cpp tests/appearance_check_test.cpp
   LINKS gridlight_tracking gridlight_tracking_synthetic gridlight_sim gridlight_calibration opencv_imgproc opencv_imgcodecs opencv_features2d)
 
 gridlight_add_test(tracking_sequence_test

@@ -81,6 +81,16 @@ void PoseEstimatorOptions::check() const {
   }
   if (!(cluster_distinct_px > 0)) throw InvalidArgument("pose: cluster_distinct_px must be > 0");
   if (!(cluster_rival_sigmas >= 0)) throw InvalidArgument("pose: cluster_rival_sigmas must be >= 0");
+  if (!(appearance_min_correlation > -1 && appearance_min_correlation < 1)) {
+    throw InvalidArgument("pose: appearance_min_correlation must be in (-1, 1)");
+  }
+  if (!(appearance_max_view_angle_deg > 0 && appearance_max_view_angle_deg < 90)) {
+    throw InvalidArgument("pose: appearance_max_view_angle_deg must be in (0, 90)");
+  }
+  if (appearance_min_visible < 1) throw InvalidArgument("pose: appearance_min_visible must be >= 1");
+  if (!(appearance_rival_margin > 0 && appearance_rival_margin <= 1)) {
+    throw InvalidArgument("pose: appearance_rival_margin must be in (0, 1]");
+  }
   if (!(strict_max_position_sigma_percent >= 0))
     throw InvalidArgument("pose: strict_max_position_sigma_percent must be >= 0");
   if (!(cluster_min_explained_fraction >= 0 && cluster_min_explained_fraction <= 1)) {
@@ -384,7 +394,9 @@ class KeypointGrid {
 }  // namespace
 
 TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
-                                   const CameraIntrinsics& camera, const PoseEstimatorOptions& o, RefinedPose& pose) {
+                                   const CameraIntrinsics& camera, const PoseEstimatorOptions& o, RefinedPose& pose,
+                                   std::optional<RigidTransform>* twin) {
+  if (twin) twin->reset();
   std::vector<cv::Point3f> in_points;
   std::vector<cv::Point2f> in_pixels;
   for (int i : pose.inliers) {
@@ -455,6 +467,7 @@ TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const
   // The nearest distinct solution (more than a degree away) is the twin.
   for (std::size_t k = 1; k < candidates.size(); ++k) {
     if (rotation_angle_between(candidates[k].second.R, best.R) < 1.0 * CV_PI / 180.0) continue;
+    if (twin) *twin = candidates[k].second;
     if (candidates[k].first < o.planar_ambiguity_ratio * std::max(candidates.front().first, 0.05)) {
       return TrackingReason::kAmbiguousPose;
     }
@@ -470,6 +483,7 @@ PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptio
     : map_(&map), norm_(norm), options_(options) {
   options_.check();
   map.check();
+  if (options_.appearance_check) appearance_ = AppearanceModel(map.patches, map.reference, map.camera);
   if (map.empty()) throw InvalidArgument("pose estimator: the map is empty");
   turned_.push_back(map.descriptors);
   const bool surf_layout =
@@ -904,7 +918,7 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
                                                               const std::vector<cv::Point3f>& inlier_points,
                                                               float max_distance,
                                                               const std::vector<uchar>& winner_flags,
-                                                              PoseTrace* trace) const {
+                                                              PoseTrace* trace, std::vector<Rival>* tried) const {
   const SurfaceMap& map = *map_;
   if (inlier_points.size() < 4 || candidates.empty()) return std::nullopt;
   // The twin test's notion of planar; its default when that test is turned off (a turn about the
@@ -1036,6 +1050,7 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
                                     e.explained, candidate.winner_only, candidate.rival_only, rival.cam_from_world});
     }
     if (candidate.margin() <= -options_.rival_sigmas) ++leading;
+    if (tried) tried->push_back(candidate);
     if (!best || candidate.margin() < best->margin()) best = candidate;
   }
   if (best) best->leading = leading;
@@ -1077,6 +1092,20 @@ std::vector<PoseEstimator::Match> PoseEstimator::candidate_support(const std::ve
 
 PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                      PoseTrace* trace) const {
+  return estimate_on(keypoints, descriptors, cv::Mat(), trace);
+}
+
+PoseEstimate PoseEstimator::estimate(const cv::Mat& frame, const std::vector<cv::KeyPoint>& keypoints,
+                                     const cv::Mat& descriptors, PoseTrace* trace) const {
+  if (frame.type() != CV_8UC1 || frame.size() != map_->camera.image_size) {
+    throw InvalidArgument("pose estimator: the frame must be a camera-sized CV_8UC1 image");
+  }
+  const bool check = options_.appearance_check && !appearance_.empty();
+  return estimate_on(keypoints, descriptors, check ? AppearanceModel::half_resolution(frame) : cv::Mat(), trace);
+}
+
+PoseEstimate PoseEstimator::estimate_on(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                                        const cv::Mat& frame_half, PoseTrace* trace) const {
   PoseEstimate est;
   if (trace) *trace = PoseTrace{};
   est.keypoints = static_cast<int>(keypoints.size());
@@ -1115,8 +1144,9 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
         est.cluster_seed_kept = true;
         if (trace) trace->cluster_seed_kept = true;
         est.matches = std::max(est.matches, static_cast<int>(c.matches.size()));
-        return finish_pose(keypoints, descriptors, rival_candidates, std::move(c.pose), std::move(c.matches),
-                           std::move(c.points), std::move(c.pixels), std::move(est), trace, timer, true, true);
+        return finish_pose(keypoints, descriptors, frame_half, rival_candidates, std::move(c.pose),
+                           std::move(c.matches), std::move(c.points), std::move(c.pixels), std::move(est), trace,
+                           timer, true, true);
       }
     }
     est.reason = reason;
@@ -1244,13 +1274,13 @@ PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints,
   if (!from_candidates && !from_weak_seed && est.matches < options_.min_matches) {
     return cluster_or(TrackingReason::kTooFewMatches);
   }
-  return finish_pose(keypoints, descriptors, rival_candidates, std::move(refined), std::move(final_matches),
-                     std::move(points), std::move(pixels), std::move(est), trace, timer,
+  return finish_pose(keypoints, descriptors, frame_half, rival_candidates, std::move(refined),
+                     std::move(final_matches), std::move(points), std::move(pixels), std::move(est), trace, timer,
                      options_.weak_seed_strict_rivals && from_weak_seed, true);
 }
 
 PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                        const std::vector<Match>& rival_candidates, RefinedPose refined,
+                                        const cv::Mat& frame_half, const std::vector<Match>& rival_candidates, RefinedPose refined,
                                         std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                                         std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
                                         StageTimer& timer, bool strict, bool may_swap) const {
@@ -1279,8 +1309,9 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.reason = TrackingReason::kNone;
+  std::optional<RigidTransform> twin;  // step 3c's nearest distinct solution, however worse it fits
   if (options_.planar_thickness_fraction > 0 || options_.second_opinion) {
-    est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined);
+    est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined, &twin);
     timer.lap(est.timings, "planar");
   }
   if (est.reason == TrackingReason::kNone) {
@@ -1299,9 +1330,10 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     est.evidence_explained = own.explained;
     std::vector<cv::Point3f> in_points;
     for (int i : refined.inliers) in_points.push_back(points[i]);
+    std::vector<Rival> tried;
     const std::optional<Rival> rival =
         best_rival(keypoints, descriptors, rival_candidates, refined.cam_from_world, in_points, max_distance,
-                   own_flags, trace);
+                   own_flags, trace, &tried);
     est.rival_explained = rival ? rival->evidence.explained : 0;
     est.rival_in_view = rival ? rival->evidence.in_view : 0;
     // Set whether or not a rival was found: a swapped pose starts from the refuted one's estimate.
@@ -1324,6 +1356,52 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       est.reason = TrackingReason::kAmbiguousPose;
     }
     timer.lap(est.timings, "rivals");
+    bool rival_looks_better = false;
+    std::optional<Rival> best_looking;  // the rival whose patches agree most
+    bool sole_best_looking = false;     // ... by the margin over every other rival
+    // Step 3e: the frame's own intensities where each pose puts the reference's textured patches.
+    // On a pattern symmetric under a half turn the keypoints cannot tell a pose from its alias
+    // (rig-a seed 14 view 01 warp 116: the alias led its rival, the true pose, by 0.4 sigmas),
+    // but the faint marks around the pattern can.
+    if (!frame_half.empty()) {
+      est.appearance = appearance_.score(frame_half, refined.cam_from_world, options_.appearance_min_correlation,
+                                         options_.appearance_max_view_angle_deg);
+      // Every rival tried, not only the one the keypoints favour. The one that looks best may take
+      // the pose's place only when it also looks clearly better than every other rival: on rig-a
+      // seed 14 view 01 warp 80 (120 per view) three rivals agreed equally (77 %, the true pose
+      // 100 %), and the swap took whichever came out a hair ahead, a quarter-turn alias.
+      double runner_up = 0;
+      for (const Rival& r : tried) {
+        const AppearanceScore a = appearance_.score(frame_half, r.cam_from_world, options_.appearance_min_correlation,
+                                                    options_.appearance_max_view_angle_deg);
+        if (a.visible < options_.appearance_min_visible) continue;
+        if (!best_looking || a.fraction() > est.rival_appearance.fraction()) {
+          if (best_looking) runner_up = est.rival_appearance.fraction();
+          best_looking = r;
+          est.rival_appearance = a;
+        } else {
+          runner_up = std::max(runner_up, a.fraction());
+        }
+      }
+      sole_best_looking = best_looking && est.rival_appearance.fraction() - runner_up >= options_.appearance_rival_margin;
+      // The twin of step 3c fits the inliers worse, but a small planar patch of right
+      // correspondences fits a pose far off nearly as well (rig-a seed 44 view 05 warp 31: a
+      // ratio-test pose 80 deg off on 34 right inliers, 58 % agreeing, its twin, the true pose, 100 %).
+      if (twin && est.appearance.visible >= options_.appearance_min_visible) {
+        est.twin_appearance = appearance_.score(frame_half, *twin, options_.appearance_min_correlation,
+                                                options_.appearance_max_view_angle_deg);
+        if (est.twin_appearance.visible >= options_.appearance_min_visible &&
+            est.twin_appearance.fraction() - est.appearance.fraction() >= options_.appearance_rival_margin) {
+          est.reason = TrackingReason::kAmbiguousPose;
+        }
+      }
+      if (best_looking && est.appearance.visible >= options_.appearance_min_visible &&
+          est.rival_appearance.fraction() - est.appearance.fraction() >= options_.appearance_rival_margin) {
+        est.reason = TrackingReason::kAmbiguousPose;
+        rival_looks_better = true;
+      }
+      timer.lap(est.timings, "appearance");
+    }
     // The rival leads by so much that it, not the winner, may be the pose (rig-a: a winner
     // shifted by whole squares explains 183 of the 365 map points it puts in view, its rival, the
     // true pose, 157 of 217). It is finished as a pose of its own, as strictly as one from
@@ -1332,23 +1410,28 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // evidence singles out no pose (rig-a seed 14 view 01 warp 80, 120 per view: a winner 0.4 deg
     // / 5.1 % off led by its shifted rival, the true pose, and by its quarter turn, an alias, which
     // led further; swapped, the alias stood against its own rivals and was posed 90 deg off).
-    if (rival && may_swap && options_.rival_swap && rival->margin() <= -options_.rival_sigmas &&
-        (!options_.rival_swap_needs_sole_leader || rival->leading == 1)) {
-      GuidedPose s = guided_pose(keypoints, descriptors, rival->cam_from_world, max_distance,
+    // A rival that the frame's appearance prefers is finished the same way; it must then pass its
+    // own appearance check against its own best rival.
+    const bool refuted_by_keypoints = rival && rival->margin() <= -options_.rival_sigmas &&
+                                      (!options_.rival_swap_needs_sole_leader || rival->leading == 1);
+    const bool refuted_by_appearance = rival_looks_better && sole_best_looking;
+    if (rival && may_swap && options_.rival_swap && (refuted_by_keypoints || refuted_by_appearance)) {
+      const Rival& taken = refuted_by_appearance ? *best_looking : *rival;
+      GuidedPose s = guided_pose(keypoints, descriptors, taken.cam_from_world, max_distance,
                                  static_cast<std::size_t>(options_.min_inliers));
       if (!s.pose.inliers.empty()) {
         // Its own trace, kept only with the pose: a refused swap leaves the winner's as it was.
         std::optional<PoseTrace> swap_trace;
         if (trace) swap_trace = *trace;
         PoseEstimate swapped =
-            finish_pose(keypoints, descriptors, rival_candidates, std::move(s.pose), std::move(s.matches),
+            finish_pose(keypoints, descriptors, frame_half, rival_candidates, std::move(s.pose), std::move(s.matches),
                         std::move(s.points), std::move(s.pixels), est, swap_trace ? &*swap_trace : nullptr, timer,
                         true, false);
         // The pose that replaces a refuted one must itself lead its own best rival (seed 5 of the
         // rig-a warps: a winner 44 deg off, refuted by a rival 97 deg off, whose refinement then
         // stood 1.3 sigmas behind a rival of its own). With no rival found (both counts 0)
         // nothing says it leads, and the frame keeps the refusal.
-        const bool leads = swapped.winner_only > swapped.rival_only;
+        const bool leads = swapped.winner_only > swapped.rival_only || (refuted_by_appearance && !refuted_by_keypoints);
         if (swapped.cam_from_world && leads) {
           swapped.rival_swapped = true;
           if (trace) {

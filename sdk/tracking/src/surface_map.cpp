@@ -30,6 +30,7 @@ void SurfaceMapOptions::check() const {
   if (!(extension_max_rms > 0 && extension_max_rms < 0.1)) {
     throw InvalidArgument("surface map: extension_max_rms must be in (0, 0.1)");
   }
+  appearance.check();
 }
 
 void SurfaceMap::check() const {
@@ -237,6 +238,7 @@ SurfaceMap build_map(const cv::Mat& reference, const cv::Mat& depth, const std::
                           std::to_string(options.min_points));
   }
   map.descriptors = detail::select_rows(descriptors, kept_rows);
+  map.patches = appearance_patches(map.reference, depth, camera, options.appearance);
   return map;
 }
 

@@ -15,6 +15,7 @@ namespace {
 
 constexpr const char* kFormat = "gridlight-surface-map";
 constexpr int kKeypointFields = 7;  // x, y, size, angle, response, octave, class_id
+constexpr int kPatchFields = 8;     // reference x, y; point x, y, z; normal x, y, z
 
 cv::Mat keypoints_to_mat(const std::vector<cv::KeyPoint>& kps) {
   cv::Mat m(static_cast<int>(kps.size()), kKeypointFields, CV_32F);
@@ -72,8 +73,8 @@ SurfaceMap read_map(const cv::FileStorage& fs, const std::string& path) {
   const Reader in(fs, path);
   if (in.text("format") != kFormat) in.fail("format", std::string("must be '") + kFormat + "'");
   const double version = in.number("version");
-  if (version != kSurfaceMapFormatVersion) {
-    in.fail("version", "is " + std::to_string(version) + "; this build reads version " +
+  if (version != kSurfaceMapFormatVersion && version != 1) {
+    in.fail("version", "is " + std::to_string(version) + "; this build reads versions 1 to " +
                            std::to_string(kSurfaceMapFormatVersion));
   }
   SurfaceMap map;
@@ -125,6 +126,33 @@ SurfaceMap read_map(const cv::FileStorage& fs, const std::string& path) {
   map.reference = cv::imdecode(png, cv::IMREAD_GRAYSCALE);
   if (map.reference.empty()) in.fail("reference_png", "is not a decodable PNG");
   if (map.reference.size() != map.camera.image_size) in.fail("reference_png", "is not camera-sized");
+  // Version 1 has no appearance patches: its poses are not checked for appearance.
+  if (version >= 2) {
+    const double count = in.number("patch_count");
+    if (!(count >= 0 && count <= 1e6 && count == std::floor(count))) in.fail("patch_count", "must be a count");
+    if (count > 0) {
+      const cv::Mat patches = in.matrix("patches");
+      if (patches.type() != CV_32F || patches.cols != kPatchFields || patches.rows != static_cast<int>(count)) {
+        in.fail("patches", "must be a patch_count x 8 CV_32F matrix");
+      }
+      if (!cv::checkRange(patches)) in.fail("patches", "must be finite");
+      for (int i = 0; i < patches.rows; ++i) {
+        const float* r = patches.ptr<float>(i);
+        AppearancePatch p;
+        p.reference_px = {r[0], r[1]};
+        p.point = {r[2], r[3], r[4]};
+        p.normal = {r[5], r[6], r[7]};
+        const std::string which = "patch " + std::to_string(i);
+        if (!(p.reference_px.x >= 0 && p.reference_px.y >= 0 && p.reference_px.x < map.camera.image_size.width &&
+              p.reference_px.y < map.camera.image_size.height)) {
+          in.fail("patches", which + " lies outside the reference image");
+        }
+        if (!(p.point.z > 0)) in.fail("patches", which + " is not in front of the scan camera");
+        if (!(std::abs(cv::norm(p.normal) - 1.0) < 1e-3)) in.fail("patches", which + " has no unit normal");
+        map.patches.push_back(p);
+      }
+    }
+  }
   return map;
 }
 
@@ -152,6 +180,18 @@ void save_surface_map(const std::string& path, const SurfaceMap& map) {
     out << "points" << cv::Mat(map.points, true).reshape(1, static_cast<int>(map.points.size()));
     out << "descriptors" << map.descriptors;
     out << "reference_png" << cv::Mat(png, true).reshape(1, 1);
+    out << "patch_count" << static_cast<int>(map.patches.size());
+    if (!map.patches.empty()) {
+      cv::Mat patches(static_cast<int>(map.patches.size()), kPatchFields, CV_32F);
+      for (int i = 0; i < patches.rows; ++i) {
+        const AppearancePatch& p = map.patches[i];
+        float* r = patches.ptr<float>(i);
+        r[0] = p.reference_px.x, r[1] = p.reference_px.y;
+        r[2] = p.point.x, r[3] = p.point.y, r[4] = p.point.z;
+        r[5] = p.normal[0], r[6] = p.normal[1], r[7] = p.normal[2];
+      }
+      out << "patches" << patches;
+    }
     out.release();
   } catch (const cv::Exception& e) {
     std::error_code ec;

@@ -176,7 +176,7 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
     r.reason = TrackingReason::kTooFewFeatures;
     return r;
   }
-  PoseEstimate est = estimator_.estimate(keypoints, descriptors);
+  PoseEstimate est = estimator_.estimate(grey, keypoints, descriptors);
   for (const auto& s : est.timings.stages) r.timings.add(s.stage, s.milliseconds);
   r.matches = est.matches;
   r.inliers = est.inliers;
@@ -186,6 +186,9 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.evidence_in_view = est.evidence_in_view;
   r.evidence_explained = est.evidence_explained;
   r.rival_explained = est.rival_explained;
+  r.appearance = est.appearance;
+  r.rival_appearance = est.rival_appearance;
+  r.twin_appearance = est.twin_appearance;
   r.guided_matches = est.guided_matches;
   r.weak_seed_tried = est.weak_seed_tried;
   r.weak_seed_kept = est.weak_seed_kept;

@@ -170,6 +170,7 @@ TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
 
   PoseEstimatorOptions lax;
   lax.cluster_rival_sigmas = lax.rival_sigmas;
+  lax.appearance_check = false;
   const FrameResult alias = session(3, lax)->track(frame_1);
   ASSERT_TRUE(alias.has_pose()) << to_string(alias.reason);
   EXPECT_TRUE(alias.cluster_seed_kept);
@@ -177,6 +178,12 @@ TEST(Session, ClusteredCandidatesPoseARealBoardPairAndRefuseItsAlias) {
   const FrameResult refused = session(3, {})->track(frame_1);
   EXPECT_FALSE(refused.has_pose());
   EXPECT_EQ(refused.reason, TrackingReason::kAmbiguousPose);
+  // The appearance check (step 3e) refuses the alias on its own: a rival looks more like the frame.
+  lax.appearance_check = true;
+  const FrameResult seen = session(3, lax)->track(frame_1);
+  EXPECT_FALSE(seen.has_pose());
+  EXPECT_EQ(seen.reason, TrackingReason::kAmbiguousPose);
+  EXPECT_GT(seen.rival_appearance.fraction(), seen.appearance.fraction() + 0.05);
 }
 
 // A refuted winner's rival is the pose (rival_swap): scan view 07, track the white-light frame of
@@ -269,6 +276,51 @@ TEST(Session, ARefutedPoseIsSwappedOnlyForItsSoleLeadingRival) {
   const FrameResult sole = track(true);
   EXPECT_FALSE(sole.has_pose());
   EXPECT_EQ(sole.reason, TrackingReason::kAmbiguousPose);
+}
+
+// Step 3e: the rig-a board's checkerboard maps onto itself under a half turn, so keypoints cannot
+// tell a pose from that alias; the faint marks around it can. View 01 turned by yaw 5.86, pitch
+// -10.46, roll -120.82 deg (warp 116 of seed 14 at 120 per view, 46 % in view): the clustered
+// seed's pose is the half-turn alias, and its best rival, the true pose, only ties it on the
+// keypoints (-0.4 sigmas). Its patches agree with the frame on 100 %, the alias's on 88 %: the
+// rival is swapped in.
+TEST(Session, AHalfTurnAliasIsToldFromItsTruePoseByAppearance) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const RigAWarp warp = rig_a_warp(dir, rig, 1, 5.86102, -10.4649, -120.822);
+  const RigidTransform truth{warp.R, {0, 0, 0}};
+  PoseEstimatorOptions blind;
+  blind.appearance_check = false;
+  const FrameResult without = rig_a_session(dir, rig, 1, blind)->track(warp.frame);
+  ASSERT_TRUE(without.has_pose()) << to_string(without.reason);
+  EXPECT_GT(rotation_error_deg(*without.cam_from_world, truth), 170.0) << "no longer the alias this test is about";
+  const FrameResult with = rig_a_session(dir, rig, 1, {})->track(warp.frame);
+  ASSERT_TRUE(with.has_pose()) << to_string(with.reason);
+  EXPECT_TRUE(with.rival_swapped);
+  EXPECT_LT(rotation_error_deg(*with.cam_from_world, truth), 1.0);
+  EXPECT_GT(with.appearance.fraction(), with.rival_appearance.fraction() + 0.05);
+}
+
+// Step 3e on step 3c's twin: a small planar patch of right correspondences fits a pose far off.
+// View 05 turned by yaw -3.77, pitch -6.29, roll -18.13 deg (warp 31 of seed 44 at 120 per view):
+// a ratio-test pose 80 deg off on 35 inliers, 34 of them right, whose twin (the true pose) fits
+// them worse but agrees with the frame on 94 % of its patches against the pose's 67 %.
+TEST(Session, APoseFarOffIsRefusedWhenItsPlanarTwinLooksRight) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const RigAWarp warp = rig_a_warp(dir, rig, 5, -3.76864, -6.28879, -18.1295);
+  const RigidTransform truth{warp.R, {0, 0, 0}};
+  PoseEstimatorOptions blind;
+  blind.appearance_check = false;
+  const FrameResult without = rig_a_session(dir, rig, 5, blind)->track(warp.frame);
+  ASSERT_TRUE(without.has_pose()) << to_string(without.reason);
+  EXPECT_GT(rotation_error_deg(*without.cam_from_world, truth), 45.0) << "no longer the pose this test is about";
+  const FrameResult with = rig_a_session(dir, rig, 5, {})->track(warp.frame);
+  EXPECT_FALSE(with.has_pose());
+  EXPECT_EQ(with.reason, TrackingReason::kAmbiguousPose);
+  EXPECT_GT(with.twin_appearance.fraction(), with.appearance.fraction() + 0.05);
 }
 
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh

@@ -157,7 +157,31 @@ TEST_F(MapFileTest, RoundTripsEverything) {
       EXPECT_EQ(back.keypoints[i].class_id, map_.keypoints[i].class_id);
       EXPECT_EQ(back.keypoints[i].size, map_.keypoints[i].size);
     }
+    ASSERT_FALSE(map_.patches.empty());
+    ASSERT_EQ(back.patches.size(), map_.patches.size()) << name;
+    for (std::size_t i = 0; i < map_.patches.size(); ++i) {
+      EXPECT_EQ(back.patches[i].reference_px, map_.patches[i].reference_px);
+      EXPECT_EQ(back.patches[i].point, map_.patches[i].point);
+      EXPECT_EQ(back.patches[i].normal, map_.patches[i].normal);
+    }
   }
+}
+
+TEST_F(MapFileTest, AVersionOneFileLoadsWithoutAppearancePatches) {
+  SurfaceMap v1 = map_;
+  v1.patches.clear();
+  save_surface_map(path("v2.yml"), v1);
+  std::string s = read(path("v2.yml"));
+  const auto at = s.find("version: 2");
+  ASSERT_NE(at, std::string::npos);
+  s.replace(at, 10, "version: 1");
+  const auto count = s.find("patch_count: 0\n");
+  ASSERT_NE(count, std::string::npos);
+  s.erase(count, 15);
+  write(path("v1.yml"), s);
+  const SurfaceMap back = load_surface_map(path("v1.yml"));
+  EXPECT_EQ(back.size(), map_.size());
+  EXPECT_TRUE(back.patches.empty());
 }
 
 TEST_F(MapFileTest, CorruptFilesGiveFileErrorsNamingTheKey) {
@@ -170,12 +194,16 @@ TEST_F(MapFileTest, CorruptFilesGiveFileErrorsNamingTheKey) {
     s.replace(at, from.size(), to);
     return s;
   };
-  write(path("version.yml"), replaced("version: 1", "version: 7"));
+  write(path("version.yml"), replaced("version: 2", "version: 7"));
   expect_file_error(path("version.yml"), "version");
   write(path("format.yml"), replaced("gridlight-surface-map", "something-else"));
   expect_file_error(path("format.yml"), "format");
   write(path("nofx.yml"), replaced("fx:", "fz:"));
   expect_file_error(path("nofx.yml"), "fx");
+  write(path("nopatches.yml"), replaced("patch_count:", "patch_cnt:"));
+  expect_file_error(path("nopatches.yml"), "patch_count");
+  write(path("patchcount.yml"), replaced("patch_count: ", "patch_count: 1"));
+  expect_file_error(path("patchcount.yml"), "patches");
   write(path("truncated.yml"), good.substr(0, good.size() / 2));
   EXPECT_THROW(load_surface_map(path("truncated.yml")), FileError);
   write(path("garbage.yml"), "\x01\x02 not a map at all {{{");

@@ -67,6 +67,7 @@
 #include "gridlight/calibration/rig_file.hpp"
 #include "gridlight/core/error.hpp"
 #include "gridlight/features/surf.hpp"
+#include "gridlight/tracking/appearance_check.hpp"
 #include "gridlight/tracking/pose_estimator.hpp"
 #include "gridlight/tracking/session.hpp"
 #include "rotated_view.hpp"
@@ -94,6 +95,8 @@ double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1, g_clu
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_max_rot_sigma = -1, g_strict_sigma = -1, g_ext_gap = -1;
 
+double g_app_contrast = 0;
+int g_app_max = -1, g_app_stride = 0;
 SessionOptions eval_options() {
   SessionOptions o;
   o.tracker.independent = true;
@@ -111,6 +114,9 @@ SessionOptions eval_options() {
   if (g_max_rot_sigma >= 0) o.tracker.pose.max_rotation_sigma_deg = g_max_rot_sigma;
   if (g_strict_sigma >= 0) o.tracker.pose.strict_max_position_sigma_percent = g_strict_sigma;
   if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
+  if (g_app_contrast > 0) o.map.appearance.min_contrast = g_app_contrast;
+  if (g_app_max >= 0) o.map.appearance.max_patches = g_app_max;
+  if (g_app_stride > 0) o.map.appearance.stride = g_app_stride;
   if (g_refined_fraction >= 0) o.tracker.pose.min_refined_fraction = g_refined_fraction;
   if (g_planar_thickness >= 0) o.tracker.pose.planar_thickness_fraction = g_planar_thickness;
   if (g_second_opinion >= 0) o.tracker.pose.second_opinion = g_second_opinion != 0;
@@ -443,6 +449,21 @@ void print_evidence(const char* label, const EvidenceRow& r) {
               r.refused ? "  -> refused" : "");
 }
 
+// The appearance check's score of the reported pose (when there is one) and of the truth, as CSV
+// columns: visible,agreeing fraction,truth visible,truth fraction.
+double g_app_corr = 0.6, g_app_angle = 75;
+std::string appearance_columns(const SurfaceMap& map, const cv::Mat& frame, const FrameResult& r,
+                               const RigidTransform& truth) {
+  const AppearanceModel model(map.patches, map.reference, map.camera);
+  const cv::Mat half = AppearanceModel::half_resolution(grey_frame(frame, map.camera.image_size, "frame"));
+  const AppearanceScore t = model.score(half, truth, g_app_corr, g_app_angle);
+  AppearanceScore p;
+  if (r.has_pose()) p = model.score(half, *r.cam_from_world, g_app_corr, g_app_angle);
+  return cv::format(",%d,%.4f,%d,%.4f,%d,%.4f,%d,%.4f,%d,%.4f", p.visible, p.fraction(), t.visible,
+                    t.fraction(), r.appearance.visible, r.appearance.fraction(), r.rival_appearance.visible,
+                    r.rival_appearance.fraction(), r.twin_appearance.visible, r.twin_appearance.fraction());
+}
+
 bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
                   const std::vector<int>& views, std::ofstream& csv) {
   std::printf("== pure rotation: %d warped frames per view (yaw, pitch in +-12 deg, any roll)\n", per_view);
@@ -542,7 +563,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
             << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
             << r.weak_seed_kept << ',' << r.clusters_tried << ',' << r.cluster_seed_kept << ',' << r.evidence_in_view
-            << ',' << r.evidence_explained << '\n';
+            << ',' << r.evidence_explained << appearance_columns(session.map(), frame, r, truth) << '\n';
       }
     }
     const double max_rot = rot.empty() ? NAN : *std::max_element(rot.begin(), rot.end());
@@ -646,7 +667,7 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
             << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
             << r.weak_seed_kept << ',' << r.clusters_tried << ',' << r.cluster_seed_kept << ',' << r.evidence_in_view
-            << ',' << r.evidence_explained << '\n';
+            << ',' << r.evidence_explained << appearance_columns(session.map(), frame, r, truth) << '\n';
       }
     }
   }
@@ -712,6 +733,11 @@ int main(int argc, char** argv) {
     else if (a == "--cluster-support") g_cluster_support = std::atof(v.c_str());
     else if (a == "--cluster-explained") g_cluster_explained = std::atof(v.c_str());
     else if (a == "--cluster-rival") g_cluster_rival = std::atof(v.c_str());
+    else if (a == "--app-corr") g_app_corr = std::atof(v.c_str());
+    else if (a == "--app-contrast") g_app_contrast = std::atof(v.c_str());
+    else if (a == "--app-max") g_app_max = std::atoi(v.c_str());
+    else if (a == "--app-stride") g_app_stride = std::atoi(v.c_str());
+    else if (a == "--app-angle") g_app_angle = std::atof(v.c_str());
     else if (a == "--views") {
       views.clear();
       for (std::size_t at = 0; at < v.size();) {
@@ -732,7 +758,7 @@ int main(int argc, char** argv) {
     std::ofstream csv;
     if (!csv_path.empty()) {
       csv.open(csv_path);
-      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept,clusters_tried,cluster_kept,evidence_in_view,evidence_explained\n";
+      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept,clusters_tried,cluster_kept,evidence_in_view,evidence_explained,app_visible,app_fraction,truth_app_visible,truth_app_fraction,est_app_visible,est_app_fraction,rival_app_visible,rival_app_fraction,twin_app_visible,twin_app_fraction\n";
     }
     bool pass = true;
     if (mode == "rotation" || mode == "both") pass = run_rotation(rig, pattern, per_view, seed, views, csv) && pass;

@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
   std::string klt = "both", smoothing = "0", dump, csv, only, map = "scanner", scene_file;
   double max_pos_sigma = -1;  // < 0: the default of PoseEstimatorOptions
   double max_rot_sigma = -1, strict_pos_sigma = -1;
+  int appearance = -1;
+  double app_margin = -1;
   double frame_hessian = -1, map_hessian = -1;  // < 0: SessionOptions' defaults
   int frame_cap = -1;
   int coverage_step = 0;
@@ -77,6 +79,8 @@ int main(int argc, char** argv) {
     else if (a == "--max-pos-sigma") max_pos_sigma = std::atof(v.c_str());
     else if (a == "--max-rot-sigma") max_rot_sigma = std::atof(v.c_str());
     else if (a == "--strict-pos-sigma") strict_pos_sigma = std::atof(v.c_str());
+    else if (a == "--appearance") appearance = std::atoi(v.c_str());
+    else if (a == "--app-margin") app_margin = std::atof(v.c_str());
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
     else if (a == "--ext-rms") ext_rms = std::atof(v.c_str());
@@ -109,7 +113,7 @@ int main(int argc, char** argv) {
   std::ofstream out;
   if (!csv.empty()) {
     out.open(csv);
-    out << "klt,smooth,sequence,frame,occluded,state,reason,source,inliers,rms_px,rot_err_deg,pos_err_pct,total_ms\n";
+    out << "klt,smooth,sequence,frame,occluded,state,reason,source,inliers,rms_px,rot_err_deg,pos_err_pct,total_ms,app_visible,app_fraction,rival_app_fraction,twin_app_fraction\n";
   }
   bool all_pass = true;
   std::vector<int> modes, smooth_modes;
@@ -135,6 +139,8 @@ int main(int argc, char** argv) {
     if (max_pos_sigma >= 0) options.tracker.pose.max_position_sigma_percent = max_pos_sigma;
     if (max_rot_sigma >= 0) options.tracker.pose.max_rotation_sigma_deg = max_rot_sigma;
     if (strict_pos_sigma >= 0) options.tracker.pose.strict_max_position_sigma_percent = strict_pos_sigma;
+    if (appearance >= 0) options.tracker.pose.appearance_check = appearance != 0;
+    if (app_margin > 0) options.tracker.pose.appearance_rival_margin = app_margin;
     if (frame_hessian >= 0) options.frame_features.hessian_threshold = frame_hessian;
     if (map_hessian >= 0) options.map_features.hessian_threshold = map_hessian;
     if (frame_cap >= 0) options.frame_features.max_keypoints = frame_cap;
@@ -257,7 +263,9 @@ int main(int argc, char** argv) {
           out << modes[k] << ',' << smooth_modes[k] << ',' << to_string(kind) << ',' << l.index << ',' << l.occluded << ','
               << to_string(l.result.state) << ",\"" << to_string(l.result.reason) << "\"," << to_string(l.result.source)
               << ',' << l.result.inliers << ',' << l.result.rms_px << ',' << l.rotation_deg << ','
-              << l.position_percent << ',' << l.result.timings.get("total") << '\n';
+              << l.position_percent << ',' << l.result.timings.get("total") << ',' << l.result.appearance.visible << ','
+              << l.result.appearance.fraction() << ',' << l.result.rival_appearance.fraction() << ','
+              << l.result.twin_appearance.fraction() << '\n';
         }
       }
     }

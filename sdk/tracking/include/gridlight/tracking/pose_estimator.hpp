@@ -51,6 +51,13 @@
 //               compared where the two disagree; a rival clearly ahead (a sign test) makes the
 //               pose ambiguous (kAmbiguousPose), or with rival_swap is finished as the pose in its
 //               place and kept when it stands on its own.
+//  3e. appearance (when estimate() has the frame and the map has appearance patches) the map's
+//               textured reference patches, laid on the scanned surface, are correlated with the
+//               frame where the pose puts them, and where each rival of step 3d and the planar twin
+//               of step 3c put them (appearance_check.hpp). A rival or twin whose patches agree
+//               clearly more often makes the pose ambiguous; a rival that also looks clearly better
+//               than every other rival is swapped in (rival_swap) and judged as above. The
+//               keypoints cannot tell a checkerboard from its half turn; the marks around it can.
 //  4. verdict   a pose is only returned when every check holds: enough matches, enough inliers,
 //               enough of the matches are inliers, the RMS is low, all inliers lie in front of the
 //               camera and they are not bunched in a small patch of the image. Otherwise the result
@@ -66,6 +73,7 @@
 
 #include "gridlight/core/stage_timer.hpp"
 #include "gridlight/geometry/rigid_transform.hpp"
+#include "gridlight/tracking/appearance_check.hpp"
 #include "gridlight/tracking/surface_map.hpp"
 #include "gridlight/tracking/tracking_state.hpp"
 
@@ -235,6 +243,17 @@ struct PoseEstimatorOptions {
   // rival_sigmas; with two, the winner is refused and nothing is swapped in.
   bool rival_swap_needs_sole_leader = true;
   double evidence_radius_px = 3.0;
+  // Step 3e, the appearance check (appearance_check.hpp; only when estimate() is given the frame
+  // and the map has patches): the map's textured reference patches are projected with the pose and
+  // with its best rival of step 3d, and each correlated with the frame; a patch agrees at
+  // appearance_min_correlation. When the rival's agreeing share exceeds the pose's by
+  // appearance_rival_margin (both with appearance_min_visible patches in view), the pose is
+  // kAmbiguousPose.
+  bool appearance_check = true;
+  double appearance_min_correlation = 0.6;
+  double appearance_max_view_angle_deg = 75.0;
+  int appearance_min_visible = 20;
+  double appearance_rival_margin = 0.05;
   // Each frame keypoint's this many nearest map points vote for the rivals' shifts: on a
   // checkerboard a corner's right map point is rarely among its first few.
   int rival_k = 16;
@@ -268,6 +287,8 @@ struct PoseEstimate {
   bool rival_swapped = false;  // the pose is the first winner's best rival (rival_swap)
   // Of the map points both put in view: explained by the winner only, by the rival only.
   int winner_only = 0, rival_only = 0;
+  // Step 3e: the appearance of the pose and of its best rival (empty when not checked).
+  AppearanceScore appearance, rival_appearance, twin_appearance;
   // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
   // (0 when not tried); the pose stands on it when weak_seed_kept.
   bool weak_seed_tried = false, weak_seed_kept = false;
@@ -318,6 +339,10 @@ class PoseEstimator {
   // Pose of a frame from its keypoints and descriptors (as the detector gave them).
   // `trace`, when given, receives what each step kept.
   PoseEstimate estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                        PoseTrace* trace = nullptr) const;
+  // The same with the frame the keypoints came from (CV_8UC1, camera-sized; else InvalidArgument),
+  // so that poses are also judged by their appearance (step 3e).
+  PoseEstimate estimate(const cv::Mat& frame, const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                         PoseTrace* trace = nullptr) const;
 
   const PoseEstimatorOptions& options() const { return options_; }
@@ -387,8 +412,11 @@ class PoseEstimator {
   // points/pixels); `strict`: its rivals are judged at cluster_rival_sigmas and its conditioning
   // at strict_max_position_sigma_percent (a pose from
   // step 2d, 2c or a swap); `may_swap`: a rival far ahead may take its place (rival_swap).
+  // `frame_half`: AppearanceModel::half_resolution of the frame, empty when appearance is not checked.
+  PoseEstimate estimate_on(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
+                           const cv::Mat& frame_half, PoseTrace* trace) const;
   PoseEstimate finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                           const std::vector<Match>& rival_candidates, RefinedPose refined,
+                           const cv::Mat& frame_half, const std::vector<Match>& rival_candidates, RefinedPose refined,
                            std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                            std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
                            StageTimer& timer, bool strict, bool may_swap) const;
@@ -406,12 +434,13 @@ class PoseEstimator {
       return n == 0 ? 0.0 : (winner_only - rival_only) / std::sqrt(static_cast<double>(n));
     }
   };
-  // Step 3d: the rival of `winner` (turned about `inlier_points`' plane) furthest ahead of it; none when the inliers are not planar or no rival gathers a seed's worth of votes.
+  // Step 3d: the rival of `winner` (turned about `inlier_points`' plane) furthest ahead of it (`tried`, when given, gets every rival refined); none when the inliers are not planar or no rival gathers a seed's worth of votes.
   // `winner_flags`: the winner's evidence per map point (0 out of view, 1 in view, 2 explained).
   std::optional<Rival> best_rival(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                   const std::vector<Match>& candidates, const RigidTransform& winner,
                                   const std::vector<cv::Point3f>& inlier_points, float max_distance,
-                                  const std::vector<uchar>& winner_flags, PoseTrace* trace) const;
+                                  const std::vector<uchar>& winner_flags, PoseTrace* trace,
+                                  std::vector<Rival>* tried = nullptr) const;
 
   const SurfaceMap* map_;
   int norm_;
@@ -425,6 +454,7 @@ class PoseEstimator {
   std::vector<Partition> partitions_;
   // The map's descriptors at 0, 1, 2, 3 quarter turns (quarter_turns), else only at 0.
   std::vector<cv::Mat> turned_;
+  AppearanceModel appearance_;  // the map's patches (step 3e); empty when off or the map has none
   // Distance between a frame descriptor and map point j's descriptor at its best turn.
   float descriptor_distance(const cv::Mat& frame_row, int j) const;
 };
@@ -444,9 +474,11 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
 // Step 3c on a refined pose: may replace `pose` by its better planar twin or by the refined EPnP
 // pose of its inliers (second_opinion); kAmbiguousPose when a distinct one fits about equally,
 // kNone otherwise.
+// `twin`, when given, gets the nearest distinct solution however much worse it fits (none when
+// there was no other solution).
 TrackingReason resolve_planar_twin(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
                                    const CameraIntrinsics& camera, const PoseEstimatorOptions& options,
-                                   RefinedPose& pose);
+                                   RefinedPose& pose, std::optional<RigidTransform>* twin = nullptr);
 
 // Median depth (camera Z) of world points under `cam_from_world`: the scene distance the
 // position figures are percentages of. `points_in_world` must not be empty.

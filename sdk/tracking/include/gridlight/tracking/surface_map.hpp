@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "gridlight/geometry/camera_model.hpp"
+#include "gridlight/tracking/appearance_check.hpp"
 #include "gridlight/structured_light/scan_result.hpp"
 
 namespace gridlight {
@@ -47,6 +48,9 @@ struct SurfaceMapOptions {
   // scanned head's cheek (0.19 %) extrapolated a keypoint 0.53 % off; the rig-a boards' patches
   // fit far below either (their maps are the same at both).
   double extension_max_rms = 0.0015;
+  // Textured patches of the reference laid on the scanned surface, for the appearance check
+  // (appearance_check.hpp).
+  AppearancePatchOptions appearance;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -60,6 +64,9 @@ struct SurfaceMap {
   std::vector<cv::KeyPoint> keypoints; // reference keypoints that have a 3D point
   cv::Mat descriptors;                 // one row per keypoint (CV_32F for SURF/SIFT, CV_8U for binary)
   std::vector<cv::Point3f> points;     // world (= scan camera) frame, one per keypoint
+  // Textured reference patches on the scanned surface (appearance_check.hpp); empty for a map
+  // built without them (a version-1 file): its poses are then not checked for appearance.
+  std::vector<AppearancePatch> patches;
 
   std::size_t size() const { return keypoints.size(); }
   bool empty() const { return keypoints.empty(); }
@@ -97,7 +104,9 @@ SurfaceMap build_surface_map(const cv::Mat& reference, const ScanResult& scan, c
 // gridlight-surface-map` and `version`; the reference image is stored PNG-encoded. Saving writes
 // a temporary file and renames it. Loading validates everything and throws FileError naming the
 // file, the key and the problem (missing key, wrong version, arrays of different lengths, ...).
-constexpr int kSurfaceMapFormatVersion = 1;
+// Version 2 adds the appearance patches (`patch_count`, `patches`); version 1 files still load,
+// without them.
+constexpr int kSurfaceMapFormatVersion = 2;
 void save_surface_map(const std::string& path, const SurfaceMap& map);
 SurfaceMap load_surface_map(const std::string& path);
 

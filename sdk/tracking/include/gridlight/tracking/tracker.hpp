@@ -126,6 +126,9 @@ struct FrameResult {
   int evidence_in_view = 0;
   int evidence_explained = 0;
   int rival_explained = -1;
+  // The appearance check of a detection (PoseEstimate, step 3e): the pose's, its best-looking
+  // rival's and its planar twin's.
+  AppearanceScore appearance, rival_appearance, twin_appearance;
   // Guided matching (PoseEstimate): matches of its last round after a pose (step 3b), and from a
   // weak seed (step 2c: tried, the seed's inliers, its guided matches, whether the pose stands on it).
   int guided_matches = 0;
