@@ -1431,7 +1431,16 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
         // rig-a warps: a winner 44 deg off, refuted by a rival 97 deg off, whose refinement then
         // stood 1.3 sigmas behind a rival of its own). With no rival found (both counts 0)
         // nothing says it leads, and the frame keeps the refusal.
-        const bool leads = swapped.winner_only > swapped.rival_only || (refuted_by_appearance && !refuted_by_keypoints);
+        // Swapped in on appearance alone, it must itself look clearly better than its own best
+        // rival and its twin: where the winner was a few percent off (and so agreed poorly), the
+        // best-looking rival could be an alias that merely agreed by chance (rig-a seed 12 view 06
+        // warp 15, 120 per view: a winner 4.4 % off swapped for its half turn, 45 % agreeing
+        // against its twin's 46 %).
+        const double rival_looks = std::max(swapped.rival_appearance.fraction(), swapped.twin_appearance.fraction());
+        const bool leads = refuted_by_keypoints
+                               ? swapped.winner_only > swapped.rival_only
+                               : swapped.appearance.visible >= options_.appearance_min_visible &&
+                                     swapped.appearance.fraction() - rival_looks >= options_.appearance_rival_margin;
         if (swapped.cam_from_world && leads) {
           swapped.rival_swapped = true;
           if (trace) {

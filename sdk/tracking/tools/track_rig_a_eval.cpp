@@ -43,6 +43,11 @@
 //                 a rival explaining half as much), the map points the pose and its best rival
 //                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
 //                 every rival tried.
+//   --appearance 0|1, --app-margin M  PoseEstimatorOptions::appearance_check, appearance_rival_margin;
+//                 --app-corr C, --app-angle D the CSV's appearance columns' correlation and view
+//                 angle; --app-contrast G, --app-max N, --app-stride S the map's patches
+//                 (SurfaceMapOptions::appearance). The CSV gives the appearance of the pose, of the
+//                 truth, and the estimate's own scores of pose, best-looking rival and twin.
 //   --one-thread 1  OpenCV and SURF on this thread only, so that the printed thread CPU time of
 //                 track() is its one-core cost.
 //   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
@@ -93,6 +98,8 @@ int g_cluster = -1, g_cluster_peaks = -1, g_cluster_iterations = -1, g_cluster_i
 double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1, g_cluster_support = -1, g_cluster_explained = -1,
        g_cluster_rival = -1;
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
+int g_appearance = -1;
+double g_app_margin = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_max_rot_sigma = -1, g_strict_sigma = -1, g_ext_gap = -1;
 
 double g_app_contrast = 0;
@@ -113,6 +120,8 @@ SessionOptions eval_options() {
   if (g_max_sigma >= 0) o.tracker.pose.max_position_sigma_percent = g_max_sigma;
   if (g_max_rot_sigma >= 0) o.tracker.pose.max_rotation_sigma_deg = g_max_rot_sigma;
   if (g_strict_sigma >= 0) o.tracker.pose.strict_max_position_sigma_percent = g_strict_sigma;
+  if (g_appearance >= 0) o.tracker.pose.appearance_check = g_appearance != 0;
+  if (g_app_margin > 0) o.tracker.pose.appearance_rival_margin = g_app_margin;
   if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
   if (g_app_contrast > 0) o.map.appearance.min_contrast = g_app_contrast;
   if (g_app_max >= 0) o.map.appearance.max_patches = g_app_max;
@@ -696,6 +705,8 @@ int main(int argc, char** argv) {
     else if (a == "--max-pos-sigma") g_max_sigma = std::atof(v.c_str());
     else if (a == "--max-rot-sigma") g_max_rot_sigma = std::atof(v.c_str());
     else if (a == "--strict-pos-sigma") g_strict_sigma = std::atof(v.c_str());
+    else if (a == "--appearance") g_appearance = std::atoi(v.c_str());
+    else if (a == "--app-margin") g_app_margin = std::atof(v.c_str());
     else if (a == "--colocated-px") g_colocated_px = std::atof(v.c_str());
     else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
     else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;

@@ -303,7 +303,7 @@ struct PoseEstimate {
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
   std::vector<int> inlier_map_indices;
-  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "rivals"
+  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "rivals", "appearance"
 };
 
 // What each step of one estimate kept, for evaluation against ground truth (where the right

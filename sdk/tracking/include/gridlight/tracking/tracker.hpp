@@ -139,7 +139,7 @@ struct FrameResult {
   bool cluster_seed_kept = false;
   bool rival_swapped = false;  // the pose is the best rival of a first pose it refuted (step 3d)
   int grown_points = 0;  // map points this frame added (MapGrowthOptions; 0 unless it became a keyframe)
-  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "cluster", "guided", "planar", "rivals", "klt", "grow" (those that ran), "total"
+  StageTimings timings;  // "check", "detect", "match", "pnp", "support", "weak", "cluster", "guided", "planar", "rivals", "appearance", "klt", "grow" (those that ran), "total"
 
   bool has_pose() const { return cam_from_world.has_value(); }
 };
