@@ -84,7 +84,8 @@ void report(benchmark::State& state, const std::string& name, const std::vector<
 }
 
 void track_sequence(benchmark::State& state, bool klt, const std::string& name, bool previous = false,
-                    bool growth = false, bool noise = false, bool cluster = true, bool quarter_turns = true) {
+                    bool growth = false, bool noise = false, bool cluster = true, bool quarter_turns = true,
+                    bool appearance = true) {
   const Fixture& f = fixture();
   SessionOptions o;
   o.tracker.klt.enabled = klt;
@@ -100,6 +101,7 @@ void track_sequence(benchmark::State& state, bool klt, const std::string& name, 
   }
   o.tracker.pose.cluster_seed = o.tracker.pose.cluster_seed && cluster;
   o.tracker.pose.quarter_turns = quarter_turns;
+  o.tracker.pose.appearance_check = appearance;
   Session session(f.world->rig(), o, [&](const cv::Mat&) { return f.world->ground_truth_scan(); });
   session.scan(f.reference.image, f.reference.image);
   std::vector<double> ms, wall;
@@ -126,6 +128,10 @@ void BM_FullTrackPrevious(benchmark::State& state) { track_sequence(state, false
 void BM_LostFrames(benchmark::State& state) { track_sequence(state, false, "lost", false, false, true); }
 void BM_FullTrackWithoutQuarterTurns(benchmark::State& state) {
   track_sequence(state, false, "full_no_quarter_turns", false, false, false, true, false);
+}
+// The appearance check's cost (step 3e): the same track without it.
+void BM_FullTrackWithoutAppearance(benchmark::State& state) {
+  track_sequence(state, false, "full_no_appearance", false, false, false, true, true, false);
 }
 void BM_LostFramesWithoutClusters(benchmark::State& state) {
   track_sequence(state, false, "lost_no_cluster", false, false, true, false);
@@ -175,6 +181,7 @@ BENCHMARK(BM_KltGrowthTrack)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_OrbBaseline)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_FullTrackPrevious)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_FullTrackWithoutQuarterTurns)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_FullTrackWithoutAppearance)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LostFrames)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LostFramesWithoutClusters)->Unit(benchmark::kMillisecond)->Iterations(3);
 
@@ -205,6 +212,11 @@ int main(int argc, char** argv) {
     std::printf("map descriptors at one turn only: full %.2f ms, %.2fx the ORB baseline (with / without quarter turns "
                 "%.2fx)\n", m.at("full_no_quarter_turns"), m.at("full_no_quarter_turns") / m.at("orb"),
                 m.at("full") / m.at("full_no_quarter_turns"));
+  }
+  if (m.count("full") && m.count("full_no_appearance") && m.count("orb")) {
+    std::printf("without the appearance check: full %.2f ms, %.2fx the ORB baseline (with / without %.2fx)\n",
+                m.at("full_no_appearance"), m.at("full_no_appearance") / m.at("orb"),
+                m.at("full") / m.at("full_no_appearance"));
   }
   if (m.count("lost") && m.count("lost_no_cluster") && m.count("orb")) {
     std::printf("a frame with nothing to match (noise, as from LOST): %.2f ms, %.2fx the ORB baseline; without the "
