@@ -278,6 +278,21 @@ TEST(Session, ARefutedPoseIsSwappedOnlyForItsSoleLeadingRival) {
   EXPECT_EQ(sole.reason, TrackingReason::kAmbiguousPose);
 }
 
+// A rig-a warp of `view` tracked without and with the appearance check (step 3e), and its truth.
+struct AppearanceCase {
+  RigidTransform truth;
+  FrameResult without, with;
+};
+AppearanceCase track_without_and_with_appearance(const std::string& dir, int view, double yaw_deg, double pitch_deg,
+                                                 double roll_deg) {
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const RigAWarp warp = rig_a_warp(dir, rig, view, yaw_deg, pitch_deg, roll_deg);
+  PoseEstimatorOptions blind;
+  blind.appearance_check = false;
+  return {RigidTransform{warp.R, {0, 0, 0}}, rig_a_session(dir, rig, view, blind)->track(warp.frame),
+          rig_a_session(dir, rig, view, {})->track(warp.frame)};
+}
+
 // Step 3e: the rig-a board's checkerboard maps onto itself under a half turn, so keypoints cannot
 // tell a pose from that alias; the faint marks around it can. View 01 turned by yaw 5.86, pitch
 // -10.46, roll -120.82 deg (warp 116 of seed 14 at 120 per view, 46 % in view): the clustered
@@ -287,19 +302,13 @@ TEST(Session, ARefutedPoseIsSwappedOnlyForItsSoleLeadingRival) {
 TEST(Session, AHalfTurnAliasIsToldFromItsTruePoseByAppearance) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
-  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
-  const RigAWarp warp = rig_a_warp(dir, rig, 1, 5.86102, -10.4649, -120.822);
-  const RigidTransform truth{warp.R, {0, 0, 0}};
-  PoseEstimatorOptions blind;
-  blind.appearance_check = false;
-  const FrameResult without = rig_a_session(dir, rig, 1, blind)->track(warp.frame);
-  ASSERT_TRUE(without.has_pose()) << to_string(without.reason);
-  EXPECT_GT(rotation_error_deg(*without.cam_from_world, truth), 170.0) << "no longer the alias this test is about";
-  const FrameResult with = rig_a_session(dir, rig, 1, {})->track(warp.frame);
-  ASSERT_TRUE(with.has_pose()) << to_string(with.reason);
-  EXPECT_TRUE(with.rival_swapped);
-  EXPECT_LT(rotation_error_deg(*with.cam_from_world, truth), 1.0);
-  EXPECT_GT(with.appearance.fraction(), with.rival_appearance.fraction() + 0.05);
+  const AppearanceCase c = track_without_and_with_appearance(dir, 1, 5.86102, -10.4649, -120.822);
+  ASSERT_TRUE(c.without.has_pose()) << to_string(c.without.reason);
+  EXPECT_GT(rotation_error_deg(*c.without.cam_from_world, c.truth), 170.0) << "no longer the alias this test is about";
+  ASSERT_TRUE(c.with.has_pose()) << to_string(c.with.reason);
+  EXPECT_TRUE(c.with.rival_swapped);
+  EXPECT_LT(rotation_error_deg(*c.with.cam_from_world, c.truth), 1.0);
+  EXPECT_GT(c.with.appearance.fraction(), c.with.rival_appearance.fraction() + 0.05);
 }
 
 // Step 3e on step 3c's twin: a small planar patch of right correspondences fits a pose far off.
@@ -309,18 +318,12 @@ TEST(Session, AHalfTurnAliasIsToldFromItsTruePoseByAppearance) {
 TEST(Session, APoseFarOffIsRefusedWhenItsPlanarTwinLooksRight) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
-  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
-  const RigAWarp warp = rig_a_warp(dir, rig, 5, -3.76864, -6.28879, -18.1295);
-  const RigidTransform truth{warp.R, {0, 0, 0}};
-  PoseEstimatorOptions blind;
-  blind.appearance_check = false;
-  const FrameResult without = rig_a_session(dir, rig, 5, blind)->track(warp.frame);
-  ASSERT_TRUE(without.has_pose()) << to_string(without.reason);
-  EXPECT_GT(rotation_error_deg(*without.cam_from_world, truth), 45.0) << "no longer the pose this test is about";
-  const FrameResult with = rig_a_session(dir, rig, 5, {})->track(warp.frame);
-  EXPECT_FALSE(with.has_pose());
-  EXPECT_EQ(with.reason, TrackingReason::kAmbiguousPose);
-  EXPECT_GT(with.twin_appearance.fraction(), with.appearance.fraction() + 0.05);
+  const AppearanceCase c = track_without_and_with_appearance(dir, 5, -3.76864, -6.28879, -18.1295);
+  ASSERT_TRUE(c.without.has_pose()) << to_string(c.without.reason);
+  EXPECT_GT(rotation_error_deg(*c.without.cam_from_world, c.truth), 45.0) << "no longer the pose this test is about";
+  EXPECT_FALSE(c.with.has_pose());
+  EXPECT_EQ(c.with.reason, TrackingReason::kAmbiguousPose);
+  EXPECT_GT(c.with.twin_appearance.fraction(), c.with.appearance.fraction() + 0.05);
 }
 
 // The plane extension on the Scanner's scan of the head scene: keypoints just outside the mesh
