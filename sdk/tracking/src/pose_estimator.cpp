@@ -1092,7 +1092,8 @@ std::vector<PoseEstimator::Match> PoseEstimator::candidate_support(const std::ve
 
 PoseEstimate PoseEstimator::estimate(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                      PoseTrace* trace) const {
-  return estimate_on(keypoints, descriptors, cv::Mat(), trace);
+  AppearanceFrame unseen;
+  return estimate_on(keypoints, descriptors, unseen, trace);
 }
 
 PoseEstimate PoseEstimator::estimate(const cv::Mat& frame, const std::vector<cv::KeyPoint>& keypoints,
@@ -1100,12 +1101,13 @@ PoseEstimate PoseEstimator::estimate(const cv::Mat& frame, const std::vector<cv:
   if (frame.type() != CV_8UC1 || frame.size() != map_->camera.image_size) {
     throw InvalidArgument("pose estimator: the frame must be a camera-sized CV_8UC1 image");
   }
-  const bool check = options_.appearance_check && !appearance_.empty();
-  return estimate_on(keypoints, descriptors, check ? AppearanceModel::half_resolution(frame) : cv::Mat(), trace);
+  AppearanceFrame seen;
+  if (options_.appearance_check && !appearance_.empty()) seen.grey = frame;
+  return estimate_on(keypoints, descriptors, seen, trace);
 }
 
 PoseEstimate PoseEstimator::estimate_on(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                        const cv::Mat& frame_half, PoseTrace* trace) const {
+                                        AppearanceFrame& frame, PoseTrace* trace) const {
   PoseEstimate est;
   if (trace) *trace = PoseTrace{};
   est.keypoints = static_cast<int>(keypoints.size());
@@ -1144,7 +1146,7 @@ PoseEstimate PoseEstimator::estimate_on(const std::vector<cv::KeyPoint>& keypoin
         est.cluster_seed_kept = true;
         if (trace) trace->cluster_seed_kept = true;
         est.matches = std::max(est.matches, static_cast<int>(c.matches.size()));
-        return finish_pose(keypoints, descriptors, frame_half, rival_candidates, std::move(c.pose),
+        return finish_pose(keypoints, descriptors, frame, rival_candidates, std::move(c.pose),
                            std::move(c.matches), std::move(c.points), std::move(c.pixels), std::move(est), trace,
                            timer, true, true);
       }
@@ -1274,13 +1276,13 @@ PoseEstimate PoseEstimator::estimate_on(const std::vector<cv::KeyPoint>& keypoin
   if (!from_candidates && !from_weak_seed && est.matches < options_.min_matches) {
     return cluster_or(TrackingReason::kTooFewMatches);
   }
-  return finish_pose(keypoints, descriptors, frame_half, rival_candidates, std::move(refined),
+  return finish_pose(keypoints, descriptors, frame, rival_candidates, std::move(refined),
                      std::move(final_matches), std::move(points), std::move(pixels), std::move(est), trace, timer,
                      options_.weak_seed_strict_rivals && from_weak_seed, true);
 }
 
 PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                                        const cv::Mat& frame_half, const std::vector<Match>& rival_candidates, RefinedPose refined,
+                                        AppearanceFrame& frame, const std::vector<Match>& rival_candidates, RefinedPose refined,
                                         std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                                         std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
                                         StageTimer& timer, bool strict, bool may_swap) const {
@@ -1363,7 +1365,9 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // On a pattern symmetric under a half turn the keypoints cannot tell a pose from its alias
     // (rig-a seed 14 view 01 warp 116: the alias led its rival, the true pose, by 0.4 sigmas),
     // but the faint marks around the pattern can.
-    if (!frame_half.empty()) {
+    // Only where there is something to compare the pose with.
+    if (!frame.grey.empty() && (!tried.empty() || twin)) {
+      const cv::Mat& frame_half = frame.half_resolution();
       est.appearance = appearance_.score(frame_half, refined.cam_from_world, options_.appearance_min_correlation,
                                          options_.appearance_max_view_angle_deg);
       // Every rival tried, not only the one the keypoints favour. The one that looks best may take
@@ -1424,7 +1428,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
         std::optional<PoseTrace> swap_trace;
         if (trace) swap_trace = *trace;
         PoseEstimate swapped =
-            finish_pose(keypoints, descriptors, frame_half, rival_candidates, std::move(s.pose), std::move(s.matches),
+            finish_pose(keypoints, descriptors, frame, rival_candidates, std::move(s.pose), std::move(s.matches),
                         std::move(s.points), std::move(s.pixels), est, swap_trace ? &*swap_trace : nullptr, timer,
                         true, false);
         // The pose that replaces a refuted one must itself lead its own best rival (seed 5 of the

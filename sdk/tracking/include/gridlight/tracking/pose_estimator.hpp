@@ -287,7 +287,8 @@ struct PoseEstimate {
   bool rival_swapped = false;  // the pose is the first winner's best rival (rival_swap)
   // Of the map points both put in view: explained by the winner only, by the rival only.
   int winner_only = 0, rival_only = 0;
-  // Step 3e: the appearance of the pose and of its best rival (empty when not checked).
+  // Step 3e: the appearance of the pose, of its best-looking rival and of its planar twin (empty
+  // when not checked: no frame, no patches, or neither rival nor twin to compare with).
   AppearanceScore appearance, rival_appearance, twin_appearance;
   // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
   // (0 when not tried); the pose stands on it when weak_seed_kept.
@@ -412,11 +413,19 @@ class PoseEstimator {
   // points/pixels); `strict`: its rivals are judged at cluster_rival_sigmas and its conditioning
   // at strict_max_position_sigma_percent (a pose from
   // step 2d, 2c or a swap); `may_swap`: a rival far ahead may take its place (rival_swap).
-  // `frame_half`: AppearanceModel::half_resolution of the frame, empty when appearance is not checked.
+  // The frame for step 3e (`grey` empty: not checked), brought to half resolution on first use:
+  // most frames never reach the step.
+  struct AppearanceFrame {
+    cv::Mat grey, half;
+    const cv::Mat& half_resolution() {
+      if (half.empty()) half = AppearanceModel::half_resolution(grey);
+      return half;
+    }
+  };
   PoseEstimate estimate_on(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                           const cv::Mat& frame_half, PoseTrace* trace) const;
+                           AppearanceFrame& frame, PoseTrace* trace) const;
   PoseEstimate finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
-                           const cv::Mat& frame_half, const std::vector<Match>& rival_candidates, RefinedPose refined,
+                           AppearanceFrame& frame, const std::vector<Match>& rival_candidates, RefinedPose refined,
                            std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                            std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
                            StageTimer& timer, bool strict, bool may_swap) const;
