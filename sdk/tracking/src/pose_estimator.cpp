@@ -1311,6 +1311,8 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   }
   est.inliers = static_cast<int>(refined.inliers.size());
   est.reason = TrackingReason::kNone;
+  // A swapped pose starts from the refuted one's estimate: its scores are its own or none.
+  est.appearance = est.rival_appearance = est.twin_appearance = AppearanceScore{};
   std::optional<RigidTransform> twin;  // step 3c's nearest distinct solution, however worse it fits
   if (options_.planar_thickness_fraction > 0 || options_.second_opinion) {
     est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined, &twin);
@@ -1390,7 +1392,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       sole_best_looking = best_looking && est.rival_appearance.fraction() - runner_up >= options_.appearance_rival_margin;
       // The twin of step 3c fits the inliers worse, but a small planar patch of right
       // correspondences fits a pose far off nearly as well (rig-a seed 44 view 05 warp 31: a
-      // ratio-test pose 80 deg off on 34 right inliers, 58 % agreeing, its twin, the true pose, 100 %).
+      // ratio-test pose 80 deg off on 34 right inliers, 67 % agreeing, its twin, the true pose, 94 %).
       if (twin && est.appearance.visible >= options_.appearance_min_visible) {
         est.twin_appearance = appearance_.score(frame_half, *twin, options_.appearance_min_correlation,
                                                 options_.appearance_max_view_angle_deg);
@@ -1414,8 +1416,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // evidence singles out no pose (rig-a seed 14 view 01 warp 80, 120 per view: a winner 0.4 deg
     // / 5.1 % off led by its shifted rival, the true pose, and by its quarter turn, an alias, which
     // led further; swapped, the alias stood against its own rivals and was posed 90 deg off).
-    // A rival that the frame's appearance prefers is finished the same way; it must then pass its
-    // own appearance check against its own best rival.
+    // A rival that the frame's appearance prefers (step 3e) is finished the same way.
     const bool refuted_by_keypoints = rival && rival->margin() <= -options_.rival_sigmas &&
                                       (!options_.rival_swap_needs_sole_leader || rival->leading == 1);
     const bool refuted_by_appearance = rival_looks_better && sole_best_looking;
