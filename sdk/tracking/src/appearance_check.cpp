@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "gridlight/core/error.hpp"
+#include "plane_fit.hpp"
 
 namespace gridlight {
 
@@ -79,7 +80,7 @@ std::vector<AppearancePatch> appearance_patches(const cv::Mat& reference, const 
   std::vector<AppearancePatch> candidates;
   const int r = kAppearancePatchRadius;
   float v[kSamples];
-  std::vector<cv::Vec3d> xyz(kSamples);
+  std::vector<cv::Point3f> xyz(kSamples);
   for (int hy = r; hy + r < half.rows; hy += options.stride) {
     for (int hx = r; hx + r < half.cols; hx += options.stride) {
       // Samples at full-resolution pixels 2 x (half-resolution pixel): where cv::pyrDown centres them.
@@ -96,29 +97,16 @@ std::vector<AppearancePatch> appearance_patches(const cv::Mat& reference, const 
           }
           lo = std::min(lo, static_cast<double>(z));
           hi = std::max(hi, static_cast<double>(z));
-          const cv::Point3d p = unproject(camera, cv::Point2d(x, y), z);
-          xyz[k] = cv::Vec3d(p.x, p.y, p.z);
+          xyz[k] = unproject(camera, cv::Point2d(x, y), z);
           v[k] = half.at<float>(hy + j, hx + i);
         }
       }
       if (!on_surface || hi - lo > options.max_relative_depth_step * lo) continue;
-      double mean = 0;
-      for (int s = 0; s < kSamples; ++s) mean += v[s];
-      mean /= kSamples;
-      double ss = 0;
-      for (int s = 0; s < kSamples; ++s) ss += (v[s] - mean) * (v[s] - mean);
-      const double contrast = std::sqrt(ss / kSamples);
-      if (contrast < options.min_contrast) continue;
-      cv::Vec3d m(0, 0, 0);
-      for (const cv::Vec3d& p : xyz) m += p;
-      m *= 1.0 / kSamples;
-      cv::Matx33d c = cv::Matx33d::zeros();
-      for (const cv::Vec3d& p : xyz) c += (p - m) * (p - m).t();
-      c *= 1.0 / kSamples;
-      cv::Mat eval, evec;
-      cv::eigen(cv::Mat(c), eval, evec);  // descending: the last eigenvector is the normal
-      if (std::sqrt(std::max(0.0, eval.at<double>(2))) > options.max_plane_rms * m[2]) continue;
-      cv::Vec3d n(evec.at<double>(2, 0), evec.at<double>(2, 1), evec.at<double>(2, 2));
+      if (!normalise(v, options.min_contrast)) continue;  // too flat to tell anything
+      const detail::PlaneFit plane = detail::fit_plane(xyz);
+      if (std::sqrt(std::max(0.0, plane.variance[2])) > options.max_plane_rms * plane.centroid[2]) continue;
+      const cv::Vec3d m = plane.centroid;
+      cv::Vec3d n = cv::normalize(plane.axis(2));
       if (n.dot(m) > 0) n = -n;  // towards the reference camera, at the origin
       cv::Vec3d centre;
       if (!on_plane(camera, cv::Point2d(2 * hx, 2 * hy), m, n, &centre)) continue;
@@ -195,9 +183,9 @@ AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTra
   const float max_x = static_cast<float>(frame_half.cols - 1) - 1e-3f;
   const float max_y = static_cast<float>(frame_half.rows - 1) - 1e-3f;
   const bool distorted = camera_.has_distortion();
-  // Half-resolution frame position of a world point; false behind the camera.
-  const auto half_px = [&](const cv::Point3f& w, cv::Point2f* out_px) {
-    const cv::Vec3d q = R * cv::Vec3d(w.x, w.y, w.z) + t;
+  const auto in_camera = [&](const cv::Point3f& w) { return cv::Vec3d(R * cv::Vec3d(w.x, w.y, w.z) + t); };
+  // Half-resolution frame position of a camera-frame point; false behind the camera.
+  const auto half_px = [&](const cv::Vec3d& q, cv::Point2f* out_px) {
     if (!(q[2] > 0)) return false;
     cv::Point2d xy(q[0] / q[2], q[1] / q[2]);
     if (distorted) xy = distort_normalized(camera_, xy);
@@ -220,10 +208,9 @@ AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTra
   const int cells_x = frame_half.cols / cell + 1, cells_y = frame_half.rows / cell + 1;
   std::vector<float> nearest(static_cast<std::size_t>(cells_x) * cells_y, std::numeric_limits<float>::infinity());
   for (int p = 0; p < patch_count_; ++p) {
-    const cv::Vec3d c = R * cv::Vec3d(centres_[p].x, centres_[p].y, centres_[p].z) + t;
-    if (!(c[2] > 0)) continue;
+    const cv::Vec3d c = in_camera(centres_[p]);
     cv::Point2f o, xe, ye;
-    if (!half_px(centres_[p], &o) || !half_px(x_ends_[p], &xe) || !half_px(y_ends_[p], &ye)) continue;
+    if (!half_px(c, &o) || !half_px(in_camera(x_ends_[p]), &xe) || !half_px(in_camera(y_ends_[p]), &ye)) continue;
     if (!(o.x >= 0 && o.y >= 0 && o.x < max_x && o.y < max_y)) continue;
     float& z = nearest[static_cast<std::size_t>(static_cast<int>(o.y) / cell) * cells_x + static_cast<int>(o.x) / cell];
     z = std::min(z, static_cast<float>(c[2]));

@@ -461,9 +461,8 @@ void print_evidence(const char* label, const EvidenceRow& r) {
 // The appearance check's score of the reported pose (when there is one) and of the truth, as CSV
 // columns: visible,agreeing fraction,truth visible,truth fraction.
 double g_app_corr = 0.6, g_app_angle = 75;
-std::string appearance_columns(const SurfaceMap& map, const cv::Mat& frame, const FrameResult& r,
-                               const RigidTransform& truth) {
-  const AppearanceModel model(map.patches, map.reference, map.camera);
+std::string appearance_columns(const SurfaceMap& map, const AppearanceModel& model, const cv::Mat& frame,
+                               const FrameResult& r, const RigidTransform& truth) {
   const cv::Mat half = AppearanceModel::half_resolution(grey_frame(frame, map.camera.image_size, "frame"));
   const AppearanceScore t = model.score(half, truth, g_app_corr, g_app_angle);
   AppearanceScore p;
@@ -501,6 +500,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
       continue;
     }
     const double distance = scene_distance(session.map());
+    const AppearanceModel appearance(session.map().patches, session.map().reference, session.map().camera);
     cv::RNG rng(seed * 1000 + view);
     const SessionOptions options = eval_options();
     cv::Ptr<Surf> detector = Surf::create(options.frame_features);
@@ -572,7 +572,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
             << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
             << r.weak_seed_kept << ',' << r.clusters_tried << ',' << r.cluster_seed_kept << ',' << r.evidence_in_view
-            << ',' << r.evidence_explained << appearance_columns(session.map(), frame, r, truth) << '\n';
+            << ',' << r.evidence_explained << appearance_columns(session.map(), appearance, frame, r, truth) << '\n';
       }
     }
     const double max_rot = rot.empty() ? NAN : *std::max_element(rot.begin(), rot.end());
@@ -642,6 +642,7 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
       continue;
     }
     const double distance = scene_distance(session.map());
+    const AppearanceModel appearance(session.map().patches, session.map().reference, session.map().camera);
     for (int b = 1; b <= 8; ++b) {
       if (b == a) continue;
       ++pairs;
@@ -676,7 +677,7 @@ bool run_pairs(const RigCalibration& rig, const PatternDescriptor& pattern, std:
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
             << ',' << r.weak_seed_tried << ',' << r.weak_seed_inliers << ',' << r.weak_guided_matches << ','
             << r.weak_seed_kept << ',' << r.clusters_tried << ',' << r.cluster_seed_kept << ',' << r.evidence_in_view
-            << ',' << r.evidence_explained << appearance_columns(session.map(), frame, r, truth) << '\n';
+            << ',' << r.evidence_explained << appearance_columns(session.map(), appearance, frame, r, truth) << '\n';
       }
     }
   }
