@@ -172,11 +172,11 @@ AppearanceModel::AppearanceModel(const std::vector<AppearancePatch>& patches, co
   }
 }
 
-AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTransform& cam_from_world,
-                                       double min_correlation, double max_view_angle_deg) const {
-  AppearanceScore out;
+std::vector<AppearanceModel::Placed> AppearanceModel::place(const cv::Mat& frame_half, const RigidTransform& cam_from_world,
+                                                            double max_view_angle_deg, int margin) const {
+  std::vector<Placed> out;
   if (empty() || frame_half.empty()) return out;
-  CV_Assert(frame_half.type() == CV_32FC1);
+  if (frame_half.type() != CV_32FC1) throw InvalidArgument("appearance: the frame must be half_resolution()'s CV_32F image");
   const double cos_limit = std::cos(max_view_angle_deg * CV_PI / 180.0);
   const cv::Matx33d& R = cam_from_world.R;
   const cv::Vec3d& t = cam_from_world.t;
@@ -197,11 +197,6 @@ AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTra
   const int r = kAppearancePatchRadius;
   // Pass 1: where each patch lands, and the nearest depth per cell, so that a patch hidden behind
   // nearer scanned surface (the backdrop behind the head, seen from the side) is not counted.
-  struct Placed {
-    int patch;
-    cv::Point2f o, ax, ay;
-    float depth;
-  };
   std::vector<Placed> placed;
   placed.reserve(static_cast<std::size_t>(patch_count_));
   const int cell = 2 * r + 1;
@@ -218,7 +213,8 @@ AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTra
     if (-n.dot(c) < cos_limit * cv::norm(c)) continue;  // seen edge-on or from behind
     placed.push_back({p, o, (xe - o) * (1.0f / r), (ye - o) * (1.0f / r), static_cast<float>(c[2])});
   }
-  float f[kSamples];
+  // Pass 2: not hidden, and wholly inside the frame with `margin` samples more on every side.
+  const int reach = r + margin;
   for (const Placed& pl : placed) {
     const int cx = static_cast<int>(pl.o.x) / cell, cy = static_cast<int>(pl.o.y) / cell;
     bool hidden = false;
@@ -230,20 +226,29 @@ AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTra
       }
     }
     if (hidden) continue;
-    const cv::Point2f &o = pl.o, &ax = pl.ax, &ay = pl.ay;
     // The patch is a parallelogram: inside when its four corners are.
     bool inside = true;
-    for (int sx : {-r, r}) {
-      for (int sy : {-r, r}) {
-        const cv::Point2f q = o + ax * static_cast<float>(sx) + ay * static_cast<float>(sy);
+    for (int sx : {-reach, reach}) {
+      for (int sy : {-reach, reach}) {
+        const cv::Point2f q = pl.o + pl.ax * static_cast<float>(sx) + pl.ay * static_cast<float>(sy);
         if (!(q.x >= 0 && q.y >= 0 && q.x < max_x && q.y < max_y)) inside = false;
       }
     }
-    if (!inside) continue;
+    if (inside) out.push_back(pl);
+  }
+  return out;
+}
+
+AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTransform& cam_from_world,
+                                       double min_correlation, double max_view_angle_deg) const {
+  AppearanceScore out;
+  const int r = kAppearancePatchRadius;
+  float f[kSamples];
+  for (const Placed& pl : place(frame_half, cam_from_world, max_view_angle_deg, 0)) {
     int k = 0;
     for (int j = -r; j <= r; ++j) {
       for (int i = -r; i <= r; ++i, ++k) {
-        const cv::Point2f q = o + ax * static_cast<float>(i) + ay * static_cast<float>(j);
+        const cv::Point2f q = pl.o + pl.ax * static_cast<float>(i) + pl.ay * static_cast<float>(j);
         f[k] = bilinear(frame_half, q.x, q.y);
       }
     }
@@ -258,4 +263,85 @@ AppearanceScore AppearanceModel::score(const cv::Mat& frame_half, const RigidTra
   return out;
 }
 
+void AppearanceLocateOptions::check() const {
+  if (search_radius < 1 || search_radius > 16) throw InvalidArgument("appearance: search_radius must be in [1, 16]");
+  if (!(min_correlation > 0 && min_correlation < 1)) throw InvalidArgument("appearance: min_correlation must be in (0, 1)");
+  if (!(min_curvature > 0)) throw InvalidArgument("appearance: min_curvature must be > 0");
+  if (!(min_peak_margin >= 0 && min_peak_margin < 1)) throw InvalidArgument("appearance: min_peak_margin must be in [0, 1)");
+  if (!(max_view_angle_deg > 0 && max_view_angle_deg < 90)) {
+    throw InvalidArgument("appearance: max_view_angle_deg must be in (0, 90)");
+  }
+}
+
+AppearanceLocation AppearanceModel::locate(const cv::Mat& frame_half, const RigidTransform& cam_from_world,
+                                           const AppearanceLocateOptions& options) const {
+  options.check();
+  AppearanceLocation out;
+  const int r = kAppearancePatchRadius, s = options.search_radius;
+  const int reach = r + s, side = 2 * reach + 1, shifts = 2 * s + 1;
+  std::vector<float> grid(static_cast<std::size_t>(side) * side);
+  std::vector<double> corr(static_cast<std::size_t>(shifts) * shifts);
+  const auto c_at = [&](int di, int dj) { return corr[static_cast<std::size_t>(dj + s) * shifts + (di + s)]; };
+  const std::vector<Placed> placed = place(frame_half, cam_from_world, options.max_view_angle_deg, s);
+  out.visible = static_cast<int>(placed.size());
+  for (const Placed& pl : placed) {
+    // The frame sampled on the patch's own grid, widened by the search radius: sliding the patch
+    // by whole samples is then a window over this grid.
+    for (int j = -reach, k = 0; j <= reach; ++j) {
+      for (int i = -reach; i <= reach; ++i, ++k) {
+        const cv::Point2f q = pl.o + pl.ax * static_cast<float>(i) + pl.ay * static_cast<float>(j);
+        grid[static_cast<std::size_t>(k)] = bilinear(frame_half, q.x, q.y);
+      }
+    }
+    const float* ref = &reference_[static_cast<std::size_t>(pl.patch) * kSamples];
+    int best_i = 0, best_j = 0;
+    double best = -2;
+    for (int dj = -s; dj <= s; ++dj) {
+      for (int di = -s; di <= s; ++di) {
+        // The reference samples are zero-mean, so the frame window's mean drops out of the product.
+        double dot = 0, sum = 0, sq = 0;
+        for (int j = -r, k = 0; j <= r; ++j) {
+          const float* row = &grid[static_cast<std::size_t>(j + dj + reach) * side + (di + reach)];
+          for (int i = -r; i <= r; ++i, ++k) {
+            const double f = row[i];
+            dot += ref[k] * f;
+            sum += f;
+            sq += f * f;
+          }
+        }
+        const double var = sq - sum * sum / kSamples;
+        // A flat window (std below one grey level, as score() asks) correlates with nothing.
+        const double c = var >= kSamples ? dot / std::sqrt(var) : -1.0;
+        corr[static_cast<std::size_t>(dj + s) * shifts + (di + s)] = c;
+        if (c > best) best = c, best_i = di, best_j = dj;
+      }
+    }
+    // The peak must be inside the window (not the slope towards one farther off), high, alone
+    // (a repeated pattern or an edge gives a second peak or a ridge), and sharp in every direction.
+    if (std::abs(best_i) == s || std::abs(best_j) == s || best < options.min_correlation) continue;
+    double second = -2;
+    for (int dj = -s; dj <= s; ++dj) {
+      for (int di = -s; di <= s; ++di) {
+        if (std::max(std::abs(di - best_i), std::abs(dj - best_j)) >= 2) second = std::max(second, c_at(di, dj));
+      }
+    }
+    if (best - second < options.min_peak_margin) continue;
+    const double c0 = best;
+    const double gx = 0.5 * (c_at(best_i + 1, best_j) - c_at(best_i - 1, best_j));
+    const double gy = 0.5 * (c_at(best_i, best_j + 1) - c_at(best_i, best_j - 1));
+    const double hxx = c_at(best_i + 1, best_j) + c_at(best_i - 1, best_j) - 2 * c0;
+    const double hyy = c_at(best_i, best_j + 1) + c_at(best_i, best_j - 1) - 2 * c0;
+    const double hxy = 0.25 * (c_at(best_i + 1, best_j + 1) - c_at(best_i + 1, best_j - 1) -
+                               c_at(best_i - 1, best_j + 1) + c_at(best_i - 1, best_j - 1));
+    const double largest = 0.5 * (hxx + hyy) + std::sqrt(0.25 * (hxx - hyy) * (hxx - hyy) + hxy * hxy);
+    if (!(largest <= -options.min_curvature)) continue;
+    // The quadratic's peak: -H^-1 g.
+    const double det = hxx * hyy - hxy * hxy;
+    const double ox = -(hyy * gx - hxy * gy) / det, oy = -(hxx * gy - hxy * gx) / det;
+    if (!(std::abs(ox) <= 1 && std::abs(oy) <= 1)) continue;
+    const cv::Point2f at = pl.o + pl.ax * static_cast<float>(best_i + ox) + pl.ay * static_cast<float>(best_j + oy);
+    out.matches.push_back({pl.patch, centres_[static_cast<std::size_t>(pl.patch)], at * 2.0f, static_cast<float>(best)});
+  }
+  return out;
+}
 }  // namespace gridlight

@@ -95,6 +95,13 @@ void PoseEstimatorOptions::check() const {
   if (!(appearance_rival_margin > 0 && appearance_rival_margin <= 1)) {
     throw InvalidArgument("pose: appearance_rival_margin must be in (0, 1]");
   }
+  if (alignment_rounds < 1) throw InvalidArgument("pose: alignment_rounds must be >= 1");
+  if (!(alignment_threshold_px > 0)) throw InvalidArgument("pose: alignment_threshold_px must be > 0");
+  if (alignment_min_patches < 4) throw InvalidArgument("pose: alignment_min_patches must be >= 4");
+  if (!(alignment_min_fraction >= 0 && alignment_min_fraction <= 1)) {
+    throw InvalidArgument("pose: alignment_min_fraction must be in [0, 1]");
+  }
+  alignment.check();
   if (!(strict_max_position_sigma_percent >= 0))
     throw InvalidArgument("pose: strict_max_position_sigma_percent must be >= 0");
   if (!(cluster_min_explained_fraction >= 0 && cluster_min_explained_fraction <= 1)) {
@@ -1253,6 +1260,93 @@ PoseEstimate PoseEstimator::estimate_on(const std::vector<cv::KeyPoint>& keypoin
                      options_.weak_seed_strict_rivals && from_weak_seed, true);
 }
 
+PoseEstimator::PatchAlignment PoseEstimator::align_on_patches(const cv::Mat& frame_half, const RigidTransform& start,
+                                                              std::vector<cv::Point3f> joint_points,
+                                                              std::vector<cv::Point2f> joint_pixels) const {
+  const std::size_t keypoint_pairs = joint_points.size();
+  const auto threshold = [&](std::size_t i) {
+    // Keypoints at the RANSAC threshold, patches at their own: they are located to a fraction of
+    // a pixel, and a looser threshold lets a pose percents off gather the patches near its keypoints.
+    return i < keypoint_pairs ? options_.ransac_threshold_px : options_.alignment_threshold_px;
+  };
+  PatchAlignment out;
+  out.pose.cam_from_world = start;
+  for (int round = 0; round < options_.alignment_rounds; ++round) {
+    const AppearanceLocation located = appearance_.locate(frame_half, out.pose.cam_from_world, options_.alignment);
+    out.visible = located.visible;
+    if (static_cast<int>(located.matches.size()) < options_.alignment_min_patches) return PatchAlignment{};
+    joint_points.resize(keypoint_pairs);
+    joint_pixels.resize(keypoint_pairs);
+    for (const AppearanceMatch& m : located.matches) {
+      joint_points.push_back(m.point);
+      joint_pixels.push_back(m.pixel);
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::vector<double> r = residuals(joint_points, joint_pixels, map_->camera, out.pose.cam_from_world);
+      std::vector<int> in;
+      for (std::size_t i = 0; i < r.size(); ++i) {
+        if (r[i] < threshold(i)) in.push_back(static_cast<int>(i));
+      }
+      if (in.size() < 4) return PatchAlignment{};
+      out.pose.cam_from_world = fit_pose_lm(detail::select_items(joint_points, in),
+                                            detail::select_items(joint_pixels, in), map_->camera,
+                                            out.pose.cam_from_world, options_.lm_iterations);
+    }
+  }
+  // The pairs of the last round's search that the final pose fits.
+  const std::vector<double> r = residuals(joint_points, joint_pixels, map_->camera, out.pose.cam_from_world);
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (r[i] < threshold(i)) {
+      out.pose.inliers.push_back(static_cast<int>(i));
+      out.patches += i >= keypoint_pairs ? 1 : 0;
+    }
+  }
+  out.sigma = pose_sigma(out.pose, joint_points, map_->camera);
+  out.aligned = true;
+  return out;
+}
+
+std::optional<PoseEstimator::AlignedPose> PoseEstimator::align_by_appearance(AppearanceFrame& frame,
+                                                                          const RefinedPose& refined,
+                                                                          const std::vector<cv::Point3f>& points,
+                                                                          const std::vector<cv::Point2f>& pixels,
+                                                                          double limit, PoseEstimate& est) const {
+  const PatchAlignment joint = align_on_patches(frame.half_resolution(), refined.cam_from_world,
+                                                detail::select_items(points, refined.inliers),
+                                                detail::select_items(pixels, refined.inliers));
+  if (!joint.aligned) return std::nullopt;
+  const int patches = joint.patches, visible = joint.visible;
+  est.aligned_patches = patches;
+  est.alignment_visible = visible;
+  if (patches < options_.alignment_min_patches || !(patches >= options_.alignment_min_fraction * visible)) {
+    return std::nullopt;
+  }
+  AlignedPose out;
+  out.patches = patches;
+  out.visible = visible;
+  out.sigma = joint.sigma;
+  if (!(out.sigma.position_percent <= limit)) return std::nullopt;
+  if (options_.max_rotation_sigma_deg > 0 && !(out.sigma.rotation_deg <= options_.max_rotation_sigma_deg)) {
+    return std::nullopt;
+  }
+  // The keypoint pairs, recounted on the aligned pose: it must keep most of what it started from.
+  out.pose.cam_from_world = joint.pose.cam_from_world;
+  const std::vector<double> r = residuals(points, pixels, map_->camera, joint.pose.cam_from_world);
+  double sum = 0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (r[i] < options_.ransac_threshold_px) {
+      out.pose.inliers.push_back(static_cast<int>(i));
+      sum += r[i] * r[i];
+    }
+  }
+  if (out.pose.inliers.empty() ||
+      !(out.pose.inliers.size() >= options_.weak_seed_kept_fraction * refined.inliers.size())) {
+    return std::nullopt;
+  }
+  out.pose.rms_px = std::sqrt(sum / out.pose.inliers.size());
+  return out;
+}
+
 PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoints, const cv::Mat& descriptors,
                                         AppearanceFrame& frame, const std::vector<Match>& rival_candidates, RefinedPose refined,
                                         std::vector<Match> final_matches, std::vector<cv::Point3f> points,
@@ -1290,15 +1384,41 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined, &twin);
     timer.lap(est.timings, "planar");
   }
+  bool ill_conditioned = false;  // refused for the conditioning alone
   if (est.reason == TrackingReason::kNone) {
     est.reason = verdict(refined, points, pixels, static_cast<int>(final_matches.size()), map_->camera, options_);
+    ill_conditioned = est.reason == TrackingReason::kAmbiguousPose;  // the verdict's last test
+  }
+  est.sigma = pose_sigma(refined, points, map_->camera);
+  double sigma_limit = options_.max_position_sigma_percent;
+  if (strict && options_.strict_max_position_sigma_percent > 0) {
+    sigma_limit = sigma_limit > 0 ? std::min(sigma_limit, options_.strict_max_position_sigma_percent)
+                                  : options_.strict_max_position_sigma_percent;
+    if (est.reason == TrackingReason::kNone &&
+        !(est.sigma.position_percent <= options_.strict_max_position_sigma_percent)) {
+      est.reason = TrackingReason::kAmbiguousPose;
+      ill_conditioned = true;
+    }
+  }
+  est.appearance_aligned = false;
+  est.aligned_patches = est.alignment_visible = 0;
+  if (ill_conditioned && options_.appearance_alignment && !frame.grey.empty() && !appearance_.empty()) {
+    if (std::optional<AlignedPose> a = align_by_appearance(frame, refined, points, pixels, sigma_limit, est)) {
+      // The keypoints alone still fail the conditioning; the joint pairs have passed it.
+      PoseEstimatorOptions unconditioned = options_;
+      unconditioned.max_rotation_sigma_deg = unconditioned.max_position_sigma_percent = 0;
+      est.reason = verdict(a->pose, points, pixels, static_cast<int>(final_matches.size()), map_->camera, unconditioned);
+      if (est.reason == TrackingReason::kNone) {
+        refined = std::move(a->pose);
+        est.sigma = a->sigma;
+        est.appearance_aligned = true;
+      } else {
+        est.aligned_patches = 0;
+      }
+    }
+    timer.lap(est.timings, "alignment");
   }
   // The pose is final from here on (the rivals only judge it, a swap returns its own estimate).
-  est.sigma = pose_sigma(refined, points, map_->camera);
-  if (est.reason == TrackingReason::kNone && strict && options_.strict_max_position_sigma_percent > 0 &&
-      !(est.sigma.position_percent <= options_.strict_max_position_sigma_percent)) {
-    est.reason = TrackingReason::kAmbiguousPose;
-  }
   if (est.reason == TrackingReason::kNone && options_.rival_sigmas > 0) {
     std::vector<uchar> own_flags;
     const Evidence own = evidence(keypoints, refined.cam_from_world, &own_flags);
@@ -1340,7 +1460,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // (rig-a seed 14 view 01 warp 116: the alias led its rival, the true pose, by 0.4 sigmas),
     // but the faint marks around the pattern can.
     // Only where there is something to compare the pose with.
-    if (!frame.grey.empty() && (!tried.empty() || twin)) {
+    if (!frame.grey.empty() && (!tried.empty() || twin || est.appearance_aligned)) {
       const cv::Mat& frame_half = frame.half_resolution();
       est.appearance = appearance_.score(frame_half, refined.cam_from_world, options_.appearance_min_correlation,
                                          options_.appearance_max_view_angle_deg);
@@ -1348,10 +1468,27 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       // the pose's place only when it also looks clearly better than every other rival: on rig-a
       // seed 14 view 01 warp 80 (120 per view) three rivals agreed equally (77 %, the true pose
       // 100 %), and the swap took whichever came out a hair ahead, a quarter-turn alias.
+      // An aligned pose is compared with its rivals and twin aligned as well (the better-looking of
+      // each one's two poses): they stood on the same few keypoints, and unaligned they look worse
+      // than they are (rig-a seed 13 view 07 warp 78, 120 per view: a clustered seed 5 % off,
+      // aligned, 77 % agreeing; its rivals unaligned 72 %, the true pose 100 %).
+      const auto looks = [&](const RigidTransform& pose) {
+        AppearanceScore a = appearance_.score(frame_half, pose, options_.appearance_min_correlation,
+                                              options_.appearance_max_view_angle_deg);
+        if (est.appearance_aligned) {
+          const PatchAlignment aligned = align_on_patches(frame_half, pose, {}, {});
+          if (aligned.aligned) {
+            const AppearanceScore b = appearance_.score(frame_half, aligned.pose.cam_from_world,
+                                                        options_.appearance_min_correlation,
+                                                        options_.appearance_max_view_angle_deg);
+            if (b.visible >= options_.appearance_min_visible && b.fraction() > a.fraction()) a = b;
+          }
+        }
+        return a;
+      };
       double runner_up = 0;
       for (const Rival& r : tried) {
-        const AppearanceScore a = appearance_.score(frame_half, r.cam_from_world, options_.appearance_min_correlation,
-                                                    options_.appearance_max_view_angle_deg);
+        const AppearanceScore a = looks(r.cam_from_world);
         if (a.visible < options_.appearance_min_visible) continue;
         if (!best_looking || a.fraction() > est.rival_appearance.fraction()) {
           if (best_looking) runner_up = est.rival_appearance.fraction();
@@ -1366,8 +1503,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       // correspondences fits a pose far off nearly as well (rig-a seed 44 view 05 warp 31: a
       // ratio-test pose 80 deg off on 34 right inliers, 67 % agreeing, its twin, the true pose, 94 %).
       if (twin && est.appearance.visible >= options_.appearance_min_visible) {
-        est.twin_appearance = appearance_.score(frame_half, *twin, options_.appearance_min_correlation,
-                                                options_.appearance_max_view_angle_deg);
+        est.twin_appearance = looks(*twin);
         if (est.twin_appearance.visible >= options_.appearance_min_visible &&
             est.twin_appearance.fraction() - est.appearance.fraction() >= options_.appearance_rival_margin) {
           est.reason = TrackingReason::kAmbiguousPose;
@@ -1377,6 +1513,20 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
           est.rival_appearance.fraction() - est.appearance.fraction() >= options_.appearance_rival_margin) {
         est.reason = TrackingReason::kAmbiguousPose;
         rival_looks_better = true;
+      }
+      // An aligned pose (step 3c') stood on keypoints too few or too bunched to pin it, and the
+      // patches align an alias of a repetitive pattern as readily as the true pose (rig-a seed 22
+      // view 04 warp 107: a quarter-turn alias, aligned, agreed on 95 %, its rival on 100 %): it
+      // must look clearly better than its rivals and twin, not merely no worse.
+      if (est.appearance_aligned) {
+        const double rival_looks = std::max(best_looking ? est.rival_appearance.fraction() : 0.0,
+                                            est.twin_appearance.visible >= options_.appearance_min_visible
+                                                ? est.twin_appearance.fraction()
+                                                : 0.0);
+        if (!(est.appearance.visible >= options_.appearance_min_visible &&
+              est.appearance.fraction() - rival_looks >= options_.appearance_rival_margin)) {
+          est.reason = TrackingReason::kAmbiguousPose;
+        }
       }
       timer.lap(est.timings, "appearance");
     }

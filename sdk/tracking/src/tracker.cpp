@@ -189,6 +189,9 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.appearance = est.appearance;
   r.rival_appearance = est.rival_appearance;
   r.twin_appearance = est.twin_appearance;
+  r.appearance_aligned = est.appearance_aligned;
+  r.aligned_patches = est.aligned_patches;
+  r.alignment_visible = est.alignment_visible;
   r.guided_matches = est.guided_matches;
   r.weak_seed_tried = est.weak_seed_tried;
   r.weak_seed_kept = est.weak_seed_kept;

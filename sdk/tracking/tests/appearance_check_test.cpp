@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <opencv2/imgproc.hpp>
 
 #include "gridlight/core/error.hpp"
@@ -73,6 +75,41 @@ TEST(AppearanceCheck, TheTruePoseAgreesWhereAPoseAFewDegreesOffDoesNot) {
   EXPECT_EQ(model.score(half, grazing, 0.6, 75.0).visible, 0);
 }
 
+// Step 3c' slides each patch around where a pose puts it: from a pose a fraction of a degree off,
+// the patches are found where the frame shows them, to a fraction of a pixel; from one degrees
+// off (beyond the search radius), they are not found there. (The peak of a quadratic fitted to
+// whole-sample correlations is biased towards the samples: 0.28 px median here.)
+TEST(AppearanceCheck, LocatedPatchesAreWhereTheFrameShowsThem) {
+  const Wall wall;
+  const AppearanceModel model(appearance_patches(wall.reference, wall.depth, wall.camera), wall.reference, wall.camera);
+  const cv::Matx33d R = rotation_from_rodrigues({0.0, 2.0 * CV_PI / 180.0, 0.0});
+  const cv::Matx33d H = wall.camera.K() * R * wall.camera.K().inv();
+  cv::Mat frame;
+  cv::warpPerspective(wall.reference, frame, cv::Mat(H), wall.camera.image_size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  const cv::Mat half = AppearanceModel::half_resolution(frame);
+  const RigidTransform truth{R, {0, 0, 0}};
+  const auto error_px = [&](const AppearanceMatch& m) {
+    const cv::Vec3d q = truth.apply(cv::Vec3d(m.point.x, m.point.y, m.point.z));
+    return cv::norm(project(wall.camera, cv::Point3d(q[0], q[1], q[2])) - cv::Point2d(m.pixel));
+  };
+  // 0.25 deg of yaw and 0.2 of pitch: the patches land 2-3 px (1-1.5 samples) from where they are.
+  const RigidTransform near_pose{rotation_from_rodrigues({0.2 * CV_PI / 180.0, 2.25 * CV_PI / 180.0, 0.0}), {0, 0, 0}};
+  const AppearanceLocation near = model.locate(half, near_pose);
+  EXPECT_GT(near.visible, 200);
+  ASSERT_GT(near.matches.size(), near.visible / 4u);
+  std::vector<double> errors;
+  for (const AppearanceMatch& m : near.matches) errors.push_back(error_px(m));
+  std::sort(errors.begin(), errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 0.4);
+  EXPECT_LT(errors[errors.size() * 9 / 10], 1.0);
+  // The reference's own pose is 2 deg (21 px) off: nothing is found at the true positions.
+  const AppearanceLocation far = model.locate(half, RigidTransform::identity());
+  int right = 0;
+  for (const AppearanceMatch& m : far.matches) right += error_px(m) < 1.0 ? 1 : 0;
+  EXPECT_LT(right, far.visible / 20);
+  EXPECT_EQ(model.locate(cv::Mat(), truth).visible, 0);
+}
+
 TEST(AppearanceCheck, BadInputIsRefused) {
   const Wall wall;
   cv::Mat small;
@@ -90,6 +127,20 @@ TEST(AppearanceCheck, BadInputIsRefused) {
   o.max_patches = -1;
   EXPECT_THROW(o.check(), InvalidArgument);
   EXPECT_THROW(AppearanceModel({AppearancePatch{}}, small, wall.camera), InvalidArgument);
+  AppearanceLocateOptions l;
+  l.search_radius = 0;
+  EXPECT_THROW(l.check(), InvalidArgument);
+  l = {};
+  l.min_correlation = 1.0;
+  EXPECT_THROW(l.check(), InvalidArgument);
+  l = {};
+  l.min_curvature = 0;
+  EXPECT_THROW(l.check(), InvalidArgument);
+  const AppearanceModel model(appearance_patches(wall.reference, wall.depth, wall.camera), wall.reference, wall.camera);
+  l = {};
+  l.max_view_angle_deg = 90;
+  EXPECT_THROW(model.locate(AppearanceModel::half_resolution(wall.reference), RigidTransform::identity(), l),
+               InvalidArgument);
   EXPECT_TRUE(AppearanceModel({}, wall.reference, wall.camera).empty());
 }
 

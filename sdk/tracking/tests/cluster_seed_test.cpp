@@ -225,6 +225,12 @@ TEST(ClusterSeed, OptionsAreChecked) {
   bad([](PoseEstimatorOptions& o) { o.cluster_min_explained_fraction = 1.5; });
   bad([](PoseEstimatorOptions& o) { o.cluster_rival_sigmas = -1; });
   bad([](PoseEstimatorOptions& o) { o.strict_max_position_sigma_percent = -1; });
+  // Step 3c', alignment by appearance.
+  bad([](PoseEstimatorOptions& o) { o.alignment_rounds = 0; });
+  bad([](PoseEstimatorOptions& o) { o.alignment_threshold_px = 0; });
+  bad([](PoseEstimatorOptions& o) { o.alignment_min_patches = 3; });
+  bad([](PoseEstimatorOptions& o) { o.alignment_min_fraction = 1.5; });
+  bad([](PoseEstimatorOptions& o) { o.alignment.search_radius = 0; });
   PoseEstimatorOptions without;
   without.cluster_seed = false;
   without.candidate_k = 0;

@@ -90,6 +90,18 @@ RigAWarp rig_a_warp(const std::string& dir, const RigCalibration& rig, int view,
   return w;
 }
 
+// Warp `k` of `view` in the rig-a evaluation run with `seed` (gridlight_track_rig_a_eval --seed),
+// its angles drawn as the evaluation draws them: printed to six digits they are not the same frame.
+RigAWarp rig_a_eval_warp(const std::string& dir, const RigCalibration& rig, unsigned seed, int view, int k) {
+  cv::RNG rng(seed * 1000 + view);
+  double yaw = 0, pitch = 0, roll = 0;
+  for (int i = 0; i <= k; ++i) {
+    yaw = rng.uniform(-12.0, 12.0), pitch = rng.uniform(-12.0, 12.0);
+    roll = rng.uniform(-180.0, 180.0);
+  }
+  return rig_a_warp(dir, rig, view, yaw, pitch, roll);
+}
+
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid
 // frame, the map is anchored on its depth map, and the white-light frame of the same pose tracks at
 // the identity. (The synthetic sequences anchor theirs on the Scanner's scan of the head scene.)
@@ -232,6 +244,7 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
   auto track = [&](double strict_sigma) {
     PoseEstimatorOptions pose;
     pose.strict_max_position_sigma_percent = strict_sigma;
+    pose.appearance_alignment = false;  // what it does with this pose: the next test
     const std::unique_ptr<Session> s = rig_a_session(dir, rig, 1, pose);
     std::vector<double> z;
     for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
@@ -250,6 +263,72 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
   const FrameResult strict = track(PoseEstimatorOptions{}.strict_max_position_sigma_percent);
   EXPECT_FALSE(strict.has_pose());
   EXPECT_EQ(strict.reason, TrackingReason::kAmbiguousPose);
+}
+
+// Step 3c' gives the ill-conditioned pose of the test above its keypoints cannot: the map's
+// appearance patches, located in the frame around where the pose puts them, cover the lit board
+// in view, and the pose refined on them and the keypoints together is the true one.
+TEST(Session, AnIllConditionedPoseIsAlignedOnTheAppearancePatches) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const RigAWarp warp = rig_a_warp(dir, rig, 1, -9.46397, 8.50882, 60.3935);
+  const RigidTransform truth{warp.R, {0, 0, 0}};
+  const std::unique_ptr<Session> s = rig_a_session(dir, rig, 1, PoseEstimatorOptions{});
+  std::vector<double> z;
+  for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
+  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+  const double distance = z[z.size() / 2];
+  const FrameResult r = s->track(warp.frame);
+  ASSERT_TRUE(r.has_pose()) << to_string(r.reason);
+  EXPECT_TRUE(r.appearance_aligned);
+  EXPECT_GE(r.aligned_patches, PoseEstimatorOptions{}.alignment_min_patches);
+  EXPECT_GE(r.aligned_patches, PoseEstimatorOptions{}.alignment_min_fraction * r.alignment_visible);
+  EXPECT_LE(r.sigma.position_percent, PoseEstimatorOptions{}.strict_max_position_sigma_percent);
+  EXPECT_LT(rotation_error_deg(*r.cam_from_world, truth), 1.0);
+  EXPECT_LT(100.0 * cv::norm(r.cam_from_world->inverse().t) / distance, 1.0);
+}
+
+// The patches align an alias of the checkerboard as readily as the true pose, so an aligned pose
+// must look clearly better than its rivals. Rig-a view 04 turned by yaw -10.97, pitch 11.14, roll
+// 18.23 deg (seed 22, warp 107 at 120 per view; a third of the reference in view): the clustered
+// seed is a quarter-turn alias, refused for its conditioning; aligned, it agrees on 95 % of its
+// patches and its rival, the true pose, on 100 %: refused, not posed 90 deg off.
+TEST(Session, AnAlignedPoseMustLookClearlyBetterThanItsRivals) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const RigAWarp warp = rig_a_eval_warp(dir, rig, 22, 4, 107);
+  EXPECT_NEAR(warp.in_view, 0.33, 0.01);
+  const FrameResult r = rig_a_session(dir, rig, 4, PoseEstimatorOptions{})->track(warp.frame);
+  EXPECT_TRUE(r.cluster_seed_kept);
+  EXPECT_TRUE(r.appearance_aligned) << "no longer the aligned alias this test is about";
+  EXPECT_GT(r.rival_appearance.fraction(), r.appearance.fraction() - PoseEstimatorOptions{}.appearance_rival_margin);
+  EXPECT_FALSE(r.has_pose());
+  EXPECT_EQ(r.reason, TrackingReason::kAmbiguousPose);
+}
+
+// ... and its rivals and twin are aligned too before they are compared with it: unaligned they
+// stand on the same few keypoints and look worse than they are. Rig-a view 07, seed 13, warp 78
+// at 120 per view (a third of the reference in view): a clustered seed 5 % off aligned to a pose
+// 5.3 % off that agreed on 77 % of its patches against its unaligned rivals' 72 %.
+TEST(Session, AnAlignedPoseIsComparedWithAlignedRivals) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  const RigAWarp warp = rig_a_eval_warp(dir, rig, 13, 7, 78);
+  EXPECT_NEAR(warp.in_view, 0.31, 0.01);
+  const std::unique_ptr<Session> s = rig_a_session(dir, rig, 7, PoseEstimatorOptions{});
+  std::vector<double> z;
+  for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
+  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+  const FrameResult r = s->track(warp.frame);
+  EXPECT_TRUE(r.appearance_aligned) << "no longer the aligned pose this test is about";
+  if (r.has_pose()) {
+    EXPECT_LT(100.0 * cv::norm(r.cam_from_world->inverse().t) / z[z.size() / 2], 5.0);
+  } else {
+    EXPECT_EQ(r.reason, TrackingReason::kAmbiguousPose);
+  }
 }
 
 // Step 3d's swap takes a refuted winner's rival only when that rival alone leads it. Rig-a view

@@ -48,6 +48,11 @@
 //                 angle; --app-contrast G, --app-max N, --app-stride S the map's patches
 //                 (SurfaceMapOptions::appearance). The CSV gives the appearance of the pose, of the
 //                 truth, and the estimate's own scores of pose, best-looking rival and twin.
+//   --alignment 0|1, --align-px P, --align-min N, --align-fraction F, --align-radius R,
+//                 --align-corr C, --align-curvature K, --align-peak M  step 3c' (appearance_alignment,
+//                 alignment_threshold_px, alignment_min_patches, alignment_min_fraction, alignment.*).
+//                 The CSV gives whether the pose was aligned, its located patches and those visible,
+//                 and the patches located within 1 px of where the truth and the pose put them.
 //   --one-thread 1  OpenCV and SURF on this thread only, so that the printed thread CPU time of
 //                 track() is its one-core cost.
 //   --diagnose 1  (rotation) per view, where the right matches are lost: map points with a frame
@@ -100,6 +105,8 @@ double g_cluster_turn = -1, g_cluster_scale = -1, g_cluster_position = -1, g_clu
 int g_frame_cap = -1, g_candidate_k = -1, g_seed_inliers = -1, g_min_inliers = -1;
 int g_appearance = -1;
 double g_app_margin = -1;
+int g_alignment = -1, g_align_min = -1, g_align_radius = -1;
+double g_align_px = -1, g_align_fraction = -1, g_align_corr = -1, g_align_curvature = -1, g_align_peak = -1;
 double g_colocated_px = -1, g_max_sigma = -1, g_max_rot_sigma = -1, g_strict_sigma = -1, g_ext_gap = -1;
 
 double g_app_contrast = 0;
@@ -122,6 +129,14 @@ SessionOptions eval_options() {
   if (g_strict_sigma >= 0) o.tracker.pose.strict_max_position_sigma_percent = g_strict_sigma;
   if (g_appearance >= 0) o.tracker.pose.appearance_check = g_appearance != 0;
   if (g_app_margin > 0) o.tracker.pose.appearance_rival_margin = g_app_margin;
+  if (g_alignment >= 0) o.tracker.pose.appearance_alignment = g_alignment != 0;
+  if (g_align_min > 0) o.tracker.pose.alignment_min_patches = g_align_min;
+  if (g_align_px > 0) o.tracker.pose.alignment_threshold_px = g_align_px;
+  if (g_align_radius > 0) o.tracker.pose.alignment.search_radius = g_align_radius;
+  if (g_align_fraction >= 0) o.tracker.pose.alignment_min_fraction = g_align_fraction;
+  if (g_align_corr > 0) o.tracker.pose.alignment.min_correlation = g_align_corr;
+  if (g_align_curvature > 0) o.tracker.pose.alignment.min_curvature = g_align_curvature;
+  if (g_align_peak >= 0) o.tracker.pose.alignment.min_peak_margin = g_align_peak;
   if (g_ext_gap >= 0) o.map.extension_gap_spacings = g_ext_gap;
   if (g_app_contrast > 0) o.map.appearance.min_contrast = g_app_contrast;
   if (g_app_max >= 0) o.map.appearance.max_patches = g_app_max;
@@ -467,9 +482,21 @@ std::string appearance_columns(const SurfaceMap& map, const AppearanceModel& mod
   const AppearanceScore t = model.score(half, truth, g_app_corr, g_app_angle);
   AppearanceScore p;
   if (r.has_pose()) p = model.score(half, *r.cam_from_world, g_app_corr, g_app_angle);
-  return cv::format(",%d,%.4f,%d,%.4f,%d,%.4f,%d,%.4f,%d,%.4f", p.visible, p.fraction(), t.visible,
+  // Patches located (AppearanceModel::locate) within 1 px of where a pose puts them.
+  const auto located = [&](const RigidTransform& pose) {
+    const AppearanceLocation l = model.locate(half, pose);
+    int near = 0;
+    for (const AppearanceMatch& m : l.matches) {
+      const cv::Vec3d q = pose.apply(cv::Vec3d(m.point.x, m.point.y, m.point.z));
+      if (cv::norm(cv::Point2d(project(map.camera, cv::Point3d(q[0], q[1], q[2]))) - cv::Point2d(m.pixel)) < 1.0) ++near;
+    }
+    return cv::format(",%d,%d", l.visible, near);
+  };
+  return located(truth) + (r.has_pose() ? located(*r.cam_from_world) : std::string(",0,0")) +
+         cv::format(",%d,%.4f,%d,%.4f,%d,%.4f,%d,%.4f,%d,%.4f,%d,%d,%d", p.visible, p.fraction(), t.visible,
                     t.fraction(), r.appearance.visible, r.appearance.fraction(), r.rival_appearance.visible,
-                    r.rival_appearance.fraction(), r.twin_appearance.visible, r.twin_appearance.fraction());
+                    r.rival_appearance.fraction(), r.twin_appearance.visible, r.twin_appearance.fraction(),
+                    r.appearance_aligned ? 1 : 0, r.aligned_patches, r.alignment_visible);
 }
 
 bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, int per_view, unsigned seed,
@@ -486,6 +513,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   int weak_tried = 0, weak_posed = 0;
   int swapped = 0;
   double swapped_worst_deg = 0, swapped_worst_pct = 0;
+  int aligned = 0;
+  double aligned_worst_deg = 0, aligned_worst_pct = 0;
   double weak_worst_deg = 0, weak_worst_pct = 0;
   std::vector<double> weak_ms;  // wall-clock time of the stage where it ran
   for (int view : views) {
@@ -531,6 +560,11 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         ++posed;
         e = pose_error(*r.cam_from_world, truth, distance);
         if (e.rotation_deg > 5 || e.translation_percent > 5) ++gross;
+      }
+      if (r.has_pose() && r.appearance_aligned) {
+        ++aligned;
+        aligned_worst_deg = std::max(aligned_worst_deg, e.rotation_deg);
+        aligned_worst_pct = std::max(aligned_worst_pct, e.translation_percent);
       }
       if (r.has_pose() && r.rival_swapped) {
         ++swapped;
@@ -617,6 +651,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   }
   std::printf("weak seed (step 2c): tried on %d warps (median %.2f ms wall clock there), %d posed on it (worst %.3f "
               "deg, %.3f%%)\n", weak_tried, median(weak_ms), weak_posed, weak_worst_deg, weak_worst_pct);
+  std::printf("alignment by appearance (step 3c'): %d posed on an aligned pose (worst %.3f deg, %.3f%%)\n", aligned,
+              aligned_worst_deg, aligned_worst_pct);
   std::printf("rival swap (step 3d): %d posed as the rival of a refuted winner (worst %.3f deg, %.3f%%)\n", swapped,
               swapped_worst_deg, swapped_worst_pct);
   std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
@@ -708,6 +744,14 @@ int main(int argc, char** argv) {
     else if (a == "--strict-pos-sigma") g_strict_sigma = std::atof(v.c_str());
     else if (a == "--appearance") g_appearance = std::atoi(v.c_str());
     else if (a == "--app-margin") g_app_margin = std::atof(v.c_str());
+    else if (a == "--alignment") g_alignment = std::atoi(v.c_str());
+    else if (a == "--align-min") g_align_min = std::atoi(v.c_str());
+    else if (a == "--align-px") g_align_px = std::atof(v.c_str());
+    else if (a == "--align-radius") g_align_radius = std::atoi(v.c_str());
+    else if (a == "--align-fraction") g_align_fraction = std::atof(v.c_str());
+    else if (a == "--align-corr") g_align_corr = std::atof(v.c_str());
+    else if (a == "--align-curvature") g_align_curvature = std::atof(v.c_str());
+    else if (a == "--align-peak") g_align_peak = std::atof(v.c_str());
     else if (a == "--colocated-px") g_colocated_px = std::atof(v.c_str());
     else if (a == "--diagnose") g_diagnose = std::atoi(v.c_str()) != 0;
     else if (a == "--evidence") g_evidence = std::atoi(v.c_str()) != 0, g_evidence_tries = std::atoi(v.c_str()) > 1;
@@ -770,7 +814,7 @@ int main(int argc, char** argv) {
     std::ofstream csv;
     if (!csv_path.empty()) {
       csv.open(csv_path);
-      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept,clusters_tried,cluster_kept,evidence_in_view,evidence_explained,app_visible,app_fraction,truth_app_visible,truth_app_fraction,est_app_visible,est_app_fraction,rival_app_visible,rival_app_fraction,twin_app_visible,twin_app_fraction\n";
+      csv << "kind,view_a,view_b,k,yaw_deg,pitch_deg,roll_deg,in_view,state,reason,inliers,rms_px,rot_err_deg,trans_err_pct,rot_sigma_deg,pos_sigma_pct,weak_tried,weak_seed_inliers,weak_guided,weak_kept,clusters_tried,cluster_kept,evidence_in_view,evidence_explained,truth_loc_visible,truth_located,est_loc_visible,est_located,app_visible,app_fraction,truth_app_visible,truth_app_fraction,est_app_visible,est_app_fraction,rival_app_visible,rival_app_fraction,twin_app_visible,twin_app_fraction,aligned,aligned_patches,alignment_visible\n";
     }
     bool pass = true;
     if (mode == "rotation" || mode == "both") pass = run_rotation(rig, pattern, per_view, seed, views, csv) && pass;

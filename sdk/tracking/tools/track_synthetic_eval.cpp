@@ -17,6 +17,8 @@
 //                                  [--frame-cap N] [--coverage STEP] [--growth 0|1] [--cluster 0|1]
 // --growth 1 turns on TrackerOptions::growth (map growth from keyframes) in every session.
 // --cluster 0 turns off PoseEstimatorOptions::cluster_seed (seeds from clustered candidates).
+// --appearance 0|1 and --alignment 0|1 turn PoseEstimatorOptions::appearance_check and
+// appearance_alignment (step 3c') off or on; --app-margin M sets appearance_rival_margin.
 // --coverage STEP prints, every STEP frames of each sequence, how many map points the true pose
 // puts inside the frame, how many of those a frame keypoint sits on (within 2 px), and how many of
 // those keypoints have that map point as their nearest descriptor: where a loss comes from (the
@@ -55,6 +57,7 @@ int main(int argc, char** argv) {
   double max_pos_sigma = -1;  // < 0: the default of PoseEstimatorOptions
   double max_rot_sigma = -1, strict_pos_sigma = -1;
   int appearance = -1;
+  int alignment = -1;
   double app_margin = -1;
   double frame_hessian = -1, map_hessian = -1;  // < 0: SessionOptions' defaults
   int frame_cap = -1;
@@ -80,6 +83,7 @@ int main(int argc, char** argv) {
     else if (a == "--max-rot-sigma") max_rot_sigma = std::atof(v.c_str());
     else if (a == "--strict-pos-sigma") strict_pos_sigma = std::atof(v.c_str());
     else if (a == "--appearance") appearance = std::atoi(v.c_str());
+    else if (a == "--alignment") alignment = std::atoi(v.c_str());
     else if (a == "--app-margin") app_margin = std::atof(v.c_str());
     else if (a == "--ext-gap") ext_gap = std::atof(v.c_str());
     else if (a == "--ext-radius") ext_radius = std::atof(v.c_str());
@@ -140,6 +144,7 @@ int main(int argc, char** argv) {
     if (max_rot_sigma >= 0) options.tracker.pose.max_rotation_sigma_deg = max_rot_sigma;
     if (strict_pos_sigma >= 0) options.tracker.pose.strict_max_position_sigma_percent = strict_pos_sigma;
     if (appearance >= 0) options.tracker.pose.appearance_check = appearance != 0;
+    if (alignment >= 0) options.tracker.pose.appearance_alignment = alignment != 0;
     if (app_margin > 0) options.tracker.pose.appearance_rival_margin = app_margin;
     if (frame_hessian >= 0) options.frame_features.hessian_threshold = frame_hessian;
     if (map_hessian >= 0) options.map_features.hessian_threshold = map_hessian;

@@ -68,6 +68,34 @@ struct AppearanceScore {
   double fraction() const { return visible > 0 ? static_cast<double>(agreeing) / visible : 0.0; }
 };
 
+// Where the frame shows a patch, found by sliding it around where a pose puts it.
+struct AppearanceMatch {
+  int patch = 0;        // index into the model's patches
+  cv::Point3f point;    // the patch centre, world frame
+  cv::Point2f pixel;    // where the frame shows it, full-resolution pixels (distorted, as observed)
+  float correlation = 0;
+};
+
+struct AppearanceLocation {
+  int visible = 0;  // patches placed with room to slide (as AppearanceScore::visible)
+  std::vector<AppearanceMatch> matches;
+};
+
+struct AppearanceLocateOptions {
+  // Half-resolution samples each way the patch is slid (3: 6 px of the frame, under half the
+  // rig-a checkerboard's square, so a repeat of the pattern does not come into reach).
+  int search_radius = 3;
+  double min_correlation = 0.8;
+  // The correlation must fall from its peak by at least this per squared sample in every
+  // direction: along an edge it hardly falls, and the position there is only known across it.
+  double min_curvature = 0.02;
+  // ... and no shift two or more samples from the peak may come within this of it.
+  double min_peak_margin = 0.05;
+  double max_view_angle_deg = 75.0;
+  // Throws InvalidArgument naming the field.
+  void check() const;
+};
+
 // The patches of a map with their samples laid out, ready to score poses against frames.
 class AppearanceModel {
  public:
@@ -87,7 +115,25 @@ class AppearanceModel {
   AppearanceScore score(const cv::Mat& frame_half, const RigidTransform& cam_from_world, double min_correlation,
                         double max_view_angle_deg) const;
 
+  // Each visible patch (as score() counts them, with room to slide) slid over the frame around
+  // where `cam_from_world` puts it, on its own sample grid; a patch whose correlation peaks
+  // inside the search window, high, alone and sharp gives its centre's observed position, to a
+  // fraction of a sample. Pairs for a pose of their own: many more, and spread over all the lit
+  // surface in view, than the keypoints a pose started from.
+  AppearanceLocation locate(const cv::Mat& frame_half, const RigidTransform& cam_from_world,
+                            const AppearanceLocateOptions& options = {}) const;
+
  private:
+  struct Placed {
+    int patch;
+    cv::Point2f o, ax, ay;  // half-resolution centre and the frame steps of one patch sample
+    float depth;
+  };
+  // The patches in front of the camera, facing it, not hidden, and inside the frame with `margin`
+  // samples to spare on every side.
+  std::vector<Placed> place(const cv::Mat& frame_half, const RigidTransform& cam_from_world, double max_view_angle_deg,
+                            int margin) const;
+
   CameraIntrinsics camera_;
   int patch_count_ = 0;
   std::vector<cv::Point3f> centres_;

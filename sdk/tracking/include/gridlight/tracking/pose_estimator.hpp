@@ -39,6 +39,14 @@
 //               clearly lower (planar_ambiguity_ratio), else there is no pose (kAmbiguousPose).
 //               For any shape (second_opinion), an EPnP pose of the inliers, refined, is one more
 //               candidate: LM from a poor RANSAC start can stop tens of degrees off.
+//  3c'. aligned (when estimate() has the frame and the map has appearance patches) a pose refused
+//               for its conditioning alone (keypoints bunched in part of the image let rotation
+//               and translation trade) is refined again on its keypoint inliers and the map's
+//               appearance patches, each found in the frame by sliding it around where the pose
+//               puts it (AppearanceModel::locate); kept when enough patches over the view fit it
+//               and the joint pairs pin it (options: appearance_alignment). The patches fit an
+//               alias of a repetitive pattern as well, so an aligned pose must also look clearly
+//               better than its rivals and twin at step 3e.
 //  3d. rivals   (planar inliers, rival_sigmas > 0) negative evidence against a symmetric alias: a
 //               repetitive planar pattern (a checkerboard) fits the pose turned by a quarter or half
 //               turn about the plane normal, or shifted by a period, as well as the true one, on
@@ -257,6 +265,25 @@ struct PoseEstimatorOptions {
   // Each frame keypoint's this many nearest map points vote for the rivals' shifts: on a
   // checkerboard a corner's right map point is rarely among its first few.
   int rival_k = 16;
+  // Step 3c', alignment by appearance (only with the frame and map patches, as step 3e): a pose
+  // refused for its conditioning alone (max_position_sigma_percent, or for the strict paths
+  // strict_max_position_sigma_percent) is refined again on its keypoint inliers together with the
+  // map's appearance patches located in the frame around where it puts them
+  // (AppearanceModel::locate, `alignment`), alignment_rounds times, each round from the last
+  // one's pose. Keypoints bunched in a third of the image leave rotation and translation free to
+  // trade; the patches cover all the lit surface in view. The aligned pose is kept when at least
+  // alignment_min_patches patches, and alignment_min_fraction of those visible, fit it within
+  // ransac_threshold_px, when it keeps weak_seed_kept_fraction of the keypoint inliers, and when
+  // the joint pairs predict a sigma within the limit the pose failed; it then goes on through
+  // steps 3d-3e like any pose. The fraction matters more than the sigma: a pose degrees off
+  // still finds the patches near its keypoints, but not those far from them, and a thousand
+  // patches bunched like the keypoints would predict a small sigma from their number alone.
+  bool appearance_alignment = true;
+  int alignment_rounds = 3;
+  double alignment_threshold_px = 1.0;  // a located patch fits the pose within this (keypoints: ransac_threshold_px)
+  int alignment_min_patches = 40;
+  double alignment_min_fraction = 0.2;
+  AppearanceLocateOptions alignment;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -290,6 +317,10 @@ struct PoseEstimate {
   // Step 3e: the appearance of the pose, of its best-looking rival and of its planar twin (empty
   // when not checked: no frame, no patches, or neither rival nor twin to compare with).
   AppearanceScore appearance, rival_appearance, twin_appearance;
+  // Step 3c': patches located in the frame that the aligned pose fits (0 when the step did not run
+  // or its pose was not kept), of those visible; the pose is the aligned one when appearance_aligned.
+  bool appearance_aligned = false;
+  int aligned_patches = 0, alignment_visible = 0;
   // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
   // (0 when not tried); the pose stands on it when weak_seed_kept.
   bool weak_seed_tried = false, weak_seed_kept = false;
@@ -304,7 +335,7 @@ struct PoseEstimate {
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
   std::vector<int> inlier_map_indices;
-  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "rivals", "appearance"
+  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "alignment", "rivals", "appearance"
 };
 
 // What each step of one estimate kept, for evaluation against ground truth (where the right
@@ -429,6 +460,28 @@ class PoseEstimator {
                            std::vector<Match> final_matches, std::vector<cv::Point3f> points,
                            std::vector<cv::Point2f> pixels, PoseEstimate est, PoseTrace* trace,
                            StageTimer& timer, bool strict, bool may_swap) const;
+  // Step 3c': the pose aligned on its keypoint inliers and the located appearance patches, or
+  // nothing when it does not meet the options' tests; `limit` is the position sigma (%) it failed.
+  struct AlignedPose {
+    RefinedPose pose;  // inliers into the keypoint pairs
+    PoseSigma sigma;   // of the joint pairs
+    int patches = 0, visible = 0;
+  };
+  // The alignment rounds from `start`, on the given keypoint pairs (none for a rival) and the
+  // patches located around each round's pose; `aligned` false when a round locates too few.
+  struct PatchAlignment {
+    bool aligned = false;
+    RefinedPose pose;  // inliers into the joint pairs: the keypoints given, then the patches
+    PoseSigma sigma;
+    int patches = 0, visible = 0;
+  };
+  PatchAlignment align_on_patches(const cv::Mat& frame_half, const RigidTransform& start,
+                                  std::vector<cv::Point3f> keypoint_points,
+                                  std::vector<cv::Point2f> keypoint_pixels) const;
+  std::optional<AlignedPose> align_by_appearance(AppearanceFrame& frame, const RefinedPose& refined,
+                                                 const std::vector<cv::Point3f>& points,
+                                                 const std::vector<cv::Point2f>& pixels, double limit,
+                                                 PoseEstimate& est) const;
   struct Rival {
     RigidTransform cam_from_world;
     Evidence evidence;

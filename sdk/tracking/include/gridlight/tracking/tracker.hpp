@@ -129,6 +129,10 @@ struct FrameResult {
   // The appearance check of a detection (PoseEstimate, step 3e): the pose's, its best-looking
   // rival's and its planar twin's.
   AppearanceScore appearance, rival_appearance, twin_appearance;
+  // Alignment by appearance (PoseEstimate, step 3c'): the pose is the aligned one, on this many
+  // located patches of those visible.
+  bool appearance_aligned = false;
+  int aligned_patches = 0, alignment_visible = 0;
   // Guided matching (PoseEstimate): matches of its last round after a pose (step 3b), and from a
   // weak seed (step 2c: tried, the seed's inliers, its guided matches, whether the pose stands on it).
   int guided_matches = 0;
