@@ -229,11 +229,13 @@ struct PoseEstimatorOptions {
   bool weak_seed_strict_rivals = true;
   // The poses held to cluster_rival_sigmas (clustered candidates, swapped rivals, and weak seeds
   // while weak_seed_strict_rivals is on: none stood on a ratio-test majority) must also be better
-  // conditioned than max_position_sigma_percent asks: the 5 % gross-error line at least 4
-  // predicted sigmas away, else kAmbiguousPose; 0 = off. On the rig-a warps every gross pose that
-  // was not an alias came from these paths: nearly all inliers right but bunched in a third of
-  // the image, 1.43-1.94 % predicted sigma, 3-49 deg off.
-  double strict_max_position_sigma_percent = 1.25;
+  // conditioned than max_position_sigma_percent asks: the 5 % gross-error line at least 5
+  // predicted sigmas away, else kAmbiguousPose (or step 3c' aligns them); 0 = off. On the rig-a
+  // warps every gross pose that was not an alias came from these paths: nearly all inliers right
+  // but bunched in a third of the image, 1.43-1.94 % predicted sigma, 3-49 deg off; and a shifted
+  // alias at 1.23 % (fresh seed 52 view 08 warp 6, 5.4 % off), which, aligned, does not lead its
+  // rivals. Since step 3c' recovers the right poses it refuses, the limit costs little.
+  double strict_max_position_sigma_percent = 1.0;
   // Step 3d: among the map points both the winner and its best rival put in view, those only one
   // of them explains (a frame keypoint of the point's sign within evidence_radius_px of its
   // projection) are counted; when they favour the rival by this many standard deviations of an
