@@ -73,6 +73,15 @@ std::unique_ptr<Session> rig_a_session(const std::string& dir, const RigCalibrat
   return s;
 }
 
+// The median depth of a session's map points: the scene distance the rig-a evaluation's
+// translation errors are percentages of.
+double median_map_depth(const Session& s) {
+  std::vector<double> z;
+  for (const cv::Point3f& p : s.map().points) z.push_back(p.z);
+  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+  return z[z.size() / 2];
+}
+
 // The rig-a evaluation's warp: view `view`'s white-light frame as the camera turned by yaw, pitch
 // and roll (degrees) would see it; `in_view` is the share of the reference still in the frame.
 struct RigAWarp {
@@ -246,10 +255,7 @@ TEST(Session, APoseFromClusteredCandidatesMustBeWellConditioned) {
     pose.strict_max_position_sigma_percent = strict_sigma;
     pose.appearance_alignment = false;  // aligned, this pose is the true one (docs/tracking.md)
     const std::unique_ptr<Session> s = rig_a_session(dir, rig, 1, pose);
-    std::vector<double> z;
-    for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
-    std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
-    distance = z[z.size() / 2];
+    distance = median_map_depth(*s);
     return s->track(frame);
   };
   const FrameResult loose = track(0.0);
@@ -284,10 +290,7 @@ TEST(Session, AnIllConditionedPoseIsAlignedOnTheAppearancePatches) {
   EXPECT_GT(refused.sigma.position_percent, PoseEstimatorOptions{}.strict_max_position_sigma_percent);
 
   const std::unique_ptr<Session> s = rig_a_session(dir, rig, 4, PoseEstimatorOptions{});
-  std::vector<double> z;
-  for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
-  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
-  const double distance = z[z.size() / 2];
+  const double distance = median_map_depth(*s);
   const FrameResult r = s->track(warp.frame);
   ASSERT_TRUE(r.has_pose()) << to_string(r.reason);
   EXPECT_TRUE(r.appearance_aligned);
@@ -332,13 +335,11 @@ TEST(Session, AnAlignedPoseIsComparedWithAlignedRivals) {
   PoseEstimatorOptions found_at;
   found_at.strict_max_position_sigma_percent = 1.25;
   const std::unique_ptr<Session> s = rig_a_session(dir, rig, 7, found_at);
-  std::vector<double> z;
-  for (const cv::Point3f& p : s->map().points) z.push_back(p.z);
-  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+  const double distance = median_map_depth(*s);
   const FrameResult r = s->track(warp.frame);
   EXPECT_TRUE(r.appearance_aligned) << "no longer the aligned pose this test is about";
   if (r.has_pose()) {
-    EXPECT_LT(100.0 * cv::norm(r.cam_from_world->inverse().t) / z[z.size() / 2], 5.0);
+    EXPECT_LT(100.0 * cv::norm(r.cam_from_world->inverse().t) / distance, 5.0);
   } else {
     EXPECT_EQ(r.reason, TrackingReason::kAmbiguousPose);
   }
