@@ -150,9 +150,13 @@ RigidTransform fit_pose_lm(const std::vector<cv::Point3f>& points, const std::ve
   return RigidTransform::from_rodrigues(cv::Vec3d(rvec), cv::Vec3d(tvec));
 }
 
-RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
-                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px,
-                        int lm_iterations) {
+namespace {
+
+// refine_pose with an inlier threshold per pair (`threshold_of(i)`, px).
+template <class ThresholdOf>
+RefinedPose refine_pose_with(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                             const CameraIntrinsics& camera, const RigidTransform& cam_from_world,
+                             const ThresholdOf& threshold_of, int lm_iterations) {
   RefinedPose out;
   out.cam_from_world = cam_from_world;
   // Two rounds: the first refinement may pull in or push out points near the threshold.
@@ -161,7 +165,7 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
     std::vector<cv::Point3f> in_points;
     std::vector<cv::Point2f> in_pixels;
     for (std::size_t i = 0; i < r.size(); ++i) {
-      if (r[i] < threshold_px) {
+      if (r[i] < threshold_of(i)) {
         in_points.push_back(points[i]);
         in_pixels.push_back(pixels[i]);
       }
@@ -172,13 +176,22 @@ RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vecto
   const std::vector<double> r = residuals(points, pixels, camera, out.cam_from_world);
   double sum = 0;
   for (std::size_t i = 0; i < r.size(); ++i) {
-    if (r[i] < threshold_px) {
+    if (r[i] < threshold_of(i)) {
       out.inliers.push_back(static_cast<int>(i));
       sum += r[i] * r[i];
     }
   }
   out.rms_px = out.inliers.empty() ? 0.0 : std::sqrt(sum / out.inliers.size());
   return out;
+}
+
+}  // namespace
+
+RefinedPose refine_pose(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                        const CameraIntrinsics& camera, const RigidTransform& cam_from_world, double threshold_px,
+                        int lm_iterations) {
+  return refine_pose_with(points, pixels, camera, cam_from_world, [threshold_px](std::size_t) { return threshold_px; },
+                          lm_iterations);
 }
 
 namespace {
@@ -1281,26 +1294,12 @@ PoseEstimator::PatchAlignment PoseEstimator::align_on_patches(const cv::Mat& fra
       joint_points.push_back(m.point);
       joint_pixels.push_back(m.pixel);
     }
-    for (int pass = 0; pass < 2; ++pass) {
-      const std::vector<double> r = residuals(joint_points, joint_pixels, map_->camera, out.pose.cam_from_world);
-      std::vector<int> in;
-      for (std::size_t i = 0; i < r.size(); ++i) {
-        if (r[i] < threshold(i)) in.push_back(static_cast<int>(i));
-      }
-      if (in.size() < 4) return PatchAlignment{};
-      out.pose.cam_from_world = fit_pose_lm(detail::select_items(joint_points, in),
-                                            detail::select_items(joint_pixels, in), map_->camera,
-                                            out.pose.cam_from_world, options_.lm_iterations);
-    }
+    out.pose = refine_pose_with(joint_points, joint_pixels, map_->camera, out.pose.cam_from_world, threshold,
+                                options_.lm_iterations);
+    if (out.pose.inliers.size() < 4) return PatchAlignment{};
   }
   // The pairs of the last round's search that the final pose fits.
-  const std::vector<double> r = residuals(joint_points, joint_pixels, map_->camera, out.pose.cam_from_world);
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    if (r[i] < threshold(i)) {
-      out.pose.inliers.push_back(static_cast<int>(i));
-      out.patches += i >= keypoint_pairs ? 1 : 0;
-    }
-  }
+  for (int i : out.pose.inliers) out.patches += static_cast<std::size_t>(i) >= keypoint_pairs ? 1 : 0;
   out.sigma = pose_sigma(out.pose, joint_points, map_->camera);
   out.aligned = true;
   return out;
@@ -1315,15 +1314,13 @@ std::optional<PoseEstimator::AlignedPose> PoseEstimator::align_by_appearance(App
                                                 detail::select_items(points, refined.inliers),
                                                 detail::select_items(pixels, refined.inliers));
   if (!joint.aligned) return std::nullopt;
-  const int patches = joint.patches, visible = joint.visible;
-  est.aligned_patches = patches;
-  est.alignment_visible = visible;
-  if (patches < options_.alignment_min_patches || !(patches >= options_.alignment_min_fraction * visible)) {
+  est.aligned_patches = joint.patches;
+  est.alignment_visible = joint.visible;
+  if (joint.patches < options_.alignment_min_patches ||
+      !(joint.patches >= options_.alignment_min_fraction * joint.visible)) {
     return std::nullopt;
   }
   AlignedPose out;
-  out.patches = patches;
-  out.visible = visible;
   out.sigma = joint.sigma;
   if (!(out.sigma.position_percent <= limit)) return std::nullopt;
   if (options_.max_rotation_sigma_deg > 0 && !(out.sigma.rotation_deg <= options_.max_rotation_sigma_deg)) {
@@ -1412,8 +1409,6 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
         refined = std::move(a->pose);
         est.sigma = a->sigma;
         est.appearance_aligned = true;
-      } else {
-        est.aligned_patches = 0;
       }
     }
     timer.lap(est.timings, "alignment");

@@ -319,8 +319,9 @@ struct PoseEstimate {
   // Step 3e: the appearance of the pose, of its best-looking rival and of its planar twin (empty
   // when not checked: no frame, no patches, or neither rival nor twin to compare with).
   AppearanceScore appearance, rival_appearance, twin_appearance;
-  // Step 3c': patches located in the frame that the aligned pose fits (0 when the step did not run
-  // or its pose was not kept), of those visible; the pose is the aligned one when appearance_aligned.
+  // Step 3c': located patches that the aligned pose fits, of those visible (0 when the step did not
+  // run or a round located too few; also filled when the aligned pose was then not kept); the pose
+  // is the aligned one when appearance_aligned.
   bool appearance_aligned = false;
   int aligned_patches = 0, alignment_visible = 0;
   // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
@@ -464,10 +465,10 @@ class PoseEstimator {
                            StageTimer& timer, bool strict, bool may_swap) const;
   // Step 3c': the pose aligned on its keypoint inliers and the located appearance patches, or
   // nothing when it does not meet the options' tests; `limit` is the position sigma (%) it failed.
+  // Fills est.aligned_patches and alignment_visible whenever the rounds ran.
   struct AlignedPose {
     RefinedPose pose;  // inliers into the keypoint pairs
     PoseSigma sigma;   // of the joint pairs
-    int patches = 0, visible = 0;
   };
   // The alignment rounds from `start`, on the given keypoint pairs (none for a rival) and the
   // patches located around each round's pose; `aligned` false when a round locates too few.
