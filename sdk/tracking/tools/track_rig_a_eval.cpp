@@ -508,7 +508,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   std::vector<std::pair<int, LossCounts>> diagnosis;
   const std::vector<RigidTransform> board_to_cam = board_poses();
   int all_half = 0, all_posed_half = 0, all_gross = 0;
-  std::vector<double> margins, rival_ms, rival_share, track_cpu_ms;
+  std::vector<double> margins, rival_ms, rival_share, track_cpu_ms, alignment_ms, alignment_share;
   // Guided matching from a weak seed: frames where it ran, poses standing on it, their worst error.
   int weak_tried = 0, weak_posed = 0;
   int swapped = 0;
@@ -520,17 +520,37 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
+    // The warps of a view are drawn from its own stream, so a view's frames do not depend on which
+    // other views run, and a view without a map still has the frames it would have been tracked on.
+    cv::RNG rng(seed * 1000 + view);
+    auto next_warp = [&](cv::Matx33d& R, double& in_view, double& yaw, double& pitch, double& roll) {
+      yaw = rng.uniform(-12.0, 12.0) * kDeg, pitch = rng.uniform(-12.0, 12.0) * kDeg;
+      roll = rng.uniform(-180.0, 180.0) * kDeg;
+      R = tracking_testing::rotation_from_yaw_pitch_roll(yaw, pitch, roll);
+      return tracking_testing::rotate_view(white, rig.camera, R, &in_view);
+    };
     ScanResult scan;
     try {
       scan = session.scan(read(view_file("colorGrid", view)), white);
     } catch (const InvalidArgument& e) {
-      std::printf("%02d   no map: %s\n", view, e.what());
-      if (view <= 9) pass = false;
+      // No map is no pose: the view's half-in-view warps count as unposed in the pooled figure, as
+      // the bar counts them.
+      int half = 0;
+      for (int k = 0; k < per_view; ++k) {
+        cv::Matx33d R;
+        double in_view = 0, yaw, pitch, roll;
+        next_warp(R, in_view, yaw, pitch, roll);
+        if (in_view >= 0.5) ++half;
+      }
+      std::printf("%02d   no map, %d of %d warps half in view, none posed: %s\n", view, half, per_view, e.what());
+      if (view <= 9) {
+        all_half += half;
+        pass = false;
+      }
       continue;
     }
     const double distance = scene_distance(session.map());
     const AppearanceModel appearance(session.map().patches, session.map().reference, session.map().camera);
-    cv::RNG rng(seed * 1000 + view);
     const SessionOptions options = eval_options();
     cv::Ptr<Surf> detector = Surf::create(options.frame_features);
     const PoseEstimator estimator(session.map(), detector->defaultNorm(), options.tracker.pose);
@@ -541,15 +561,19 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::vector<double> rot, trans;
     std::map<std::string, int> reasons;
     for (int k = 0; k < per_view; ++k) {
-      const double yaw = rng.uniform(-12.0, 12.0) * kDeg, pitch = rng.uniform(-12.0, 12.0) * kDeg;
-      const double roll = rng.uniform(-180.0, 180.0) * kDeg;
-      const cv::Matx33d R = tracking_testing::rotation_from_yaw_pitch_roll(yaw, pitch, roll);
-      double in_view = 0;
-      const cv::Mat frame = tracking_testing::rotate_view(white, rig.camera, R, &in_view);
+      cv::Matx33d R;
+      double in_view = 0, yaw, pitch, roll;
+      const cv::Mat frame = next_warp(R, in_view, yaw, pitch, roll);
       const double cpu_start = thread_cpu_ms();
       const FrameResult r = session.track(frame);
       track_cpu_ms.push_back(thread_cpu_ms() - cpu_start);
       const RigidTransform truth{R, {0, 0, 0}};
+      const bool alignment_ran = std::any_of(r.timings.stages.begin(), r.timings.stages.end(),
+                                             [](const auto& s) { return s.stage == "alignment"; });
+      if (alignment_ran) {
+        alignment_ms.push_back(r.timings.get("alignment"));
+        alignment_share.push_back(r.timings.get("alignment") / r.timings.total());
+      }
       if (r.rival_explained >= 0) {
         rival_ms.push_back(r.timings.get("rivals"));
         rival_share.push_back(r.timings.get("rivals") / r.timings.total());
@@ -651,8 +675,9 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   }
   std::printf("weak seed (step 2c): tried on %d warps (median %.2f ms wall clock there), %d posed on it (worst %.3f "
               "deg, %.3f%%)\n", weak_tried, median(weak_ms), weak_posed, weak_worst_deg, weak_worst_pct);
-  std::printf("alignment by appearance (step 3c'): %d posed on an aligned pose (worst %.3f deg, %.3f%%)\n", aligned,
-              aligned_worst_deg, aligned_worst_pct);
+  std::printf("alignment by appearance (step 3c'): ran on %zu warps (median %.2f ms wall clock there, %.1f%% of the "
+              "frame's total), %d posed on an aligned pose (worst %.3f deg, %.3f%%)\n", alignment_ms.size(),
+              median(alignment_ms), 100.0 * median(alignment_share), aligned, aligned_worst_deg, aligned_worst_pct);
   std::printf("rival swap (step 3d): %d posed as the rival of a refuted winner (worst %.3f deg, %.3f%%)\n", swapped,
               swapped_worst_deg, swapped_worst_pct);
   std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
