@@ -8,6 +8,10 @@ gridlight_add_library(gridlight_tracking
     src/surface_map.cpp
     src/surface_map_file.cpp
     src/pose_estimator.cpp
+    src/pose_geometry.cpp
+    src/pose_seeds.cpp
+    src/pose_rivals.cpp
+    src/pose_alignment.cpp
     src/similarity_votes.cpp
     src/tracker.cpp
     src/pose_smoother.cpp
