@@ -107,6 +107,19 @@ void PoseEstimatorOptions::check() const {
 
 using namespace detail;  // the estimator's private pieces (pose_solving.hpp)
 
+namespace {
+
+// Whether a pose looks clearly better (appearance_rival_margin) than its best-looking rival and
+// its twin, each of them counted only where enough of its patches are visible to say anything.
+bool leads_in_appearance(const PoseEstimate& est, const PoseEstimatorOptions& o) {
+  const auto counted = [&](const AppearanceScore& a) { return a.visible >= o.appearance_min_visible ? a.fraction() : 0.0; };
+  return est.appearance.visible >= o.appearance_min_visible &&
+         est.appearance.fraction() - std::max(counted(est.rival_appearance), counted(est.twin_appearance)) >=
+             o.appearance_rival_margin;
+}
+
+}  // namespace
+
 PoseEstimator::PoseEstimator(const SurfaceMap& map, int norm, PoseEstimatorOptions options)
     : map_(&map), norm_(norm), options_(options) {
   options_.check();
@@ -578,16 +591,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       // patches align an alias of a repetitive pattern as readily as the true pose (rig-a seed 22
       // view 04 warp 107: a quarter-turn alias, aligned, agreed on 95 %, its rival on 100 %): it
       // must look clearly better than its rivals and twin, not merely no worse.
-      if (est.appearance_aligned) {
-        const double rival_looks = std::max(best_looking ? est.rival_appearance.fraction() : 0.0,
-                                            est.twin_appearance.visible >= options_.appearance_min_visible
-                                                ? est.twin_appearance.fraction()
-                                                : 0.0);
-        if (!(est.appearance.visible >= options_.appearance_min_visible &&
-              est.appearance.fraction() - rival_looks >= options_.appearance_rival_margin)) {
-          est.reason = TrackingReason::kAmbiguousPose;
-        }
-      }
+      if (est.appearance_aligned && !leads_in_appearance(est, options_)) est.reason = TrackingReason::kAmbiguousPose;
       timer.lap(est.timings, "appearance");
     }
     // The rival leads by so much that it, not the winner, may be the pose (rig-a: a winner
@@ -623,11 +627,8 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
         // best-looking rival could be an alias that merely agreed by chance (rig-a seed 12 view 06
         // warp 15, 120 per view: a winner 4.4 % off swapped for its half turn, 45 % agreeing
         // against its twin's 46 %).
-        const double rival_looks = std::max(swapped.rival_appearance.fraction(), swapped.twin_appearance.fraction());
-        const bool leads = refuted_by_keypoints
-                               ? swapped.winner_only > swapped.rival_only
-                               : swapped.appearance.visible >= options_.appearance_min_visible &&
-                                     swapped.appearance.fraction() - rival_looks >= options_.appearance_rival_margin;
+        const bool leads = refuted_by_keypoints ? swapped.winner_only > swapped.rival_only
+                                                : leads_in_appearance(swapped, options_);
         if (swapped.cam_from_world && leads) {
           swapped.rival_swapped = true;
           if (trace) {

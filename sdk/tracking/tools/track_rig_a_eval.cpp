@@ -508,7 +508,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   std::vector<std::pair<int, LossCounts>> diagnosis;
   const std::vector<RigidTransform> board_to_cam = board_poses();
   int all_half = 0, all_posed_half = 0, all_gross = 0;
-  std::vector<double> margins, rival_ms, rival_share, track_cpu_ms, alignment_ms, alignment_share;
+  std::vector<double> margins, rival_ms, rival_share, track_cpu_ms, alignment_ms, alignment_share,
+      alignment_frame_ms;
   // Guided matching from a weak seed: frames where it ran, poses standing on it, their worst error.
   int weak_tried = 0, weak_posed = 0;
   int swapped = 0;
@@ -573,6 +574,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
       if (alignment_ran) {
         alignment_ms.push_back(r.timings.get("alignment"));
         alignment_share.push_back(r.timings.get("alignment") / r.timings.total());
+        alignment_frame_ms.push_back(r.timings.total());
       }
       if (r.rival_explained >= 0) {
         rival_ms.push_back(r.timings.get("rivals"));
@@ -676,12 +678,17 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   std::printf("weak seed (step 2c): tried on %d warps (median %.2f ms wall clock there), %d posed on it (worst %.3f "
               "deg, %.3f%%)\n", weak_tried, median(weak_ms), weak_posed, weak_worst_deg, weak_worst_pct);
   std::printf("alignment by appearance (step 3c'): ran on %zu warps (median %.2f ms wall clock there, %.1f%% of the "
-              "frame's total), %d posed on an aligned pose (worst %.3f deg, %.3f%%)\n", alignment_ms.size(),
-              median(alignment_ms), 100.0 * median(alignment_share), aligned, aligned_worst_deg, aligned_worst_pct);
+              "frame's total, those frames' total %.1f ms), %d posed on an aligned pose (worst %.3f deg, %.3f%%)\n",
+              alignment_ms.size(), median(alignment_ms), 100.0 * median(alignment_share), median(alignment_frame_ms),
+              aligned, aligned_worst_deg, aligned_worst_pct);
   std::printf("rival swap (step 3d): %d posed as the rival of a refuted winner (worst %.3f deg, %.3f%%)\n", swapped,
               swapped_worst_deg, swapped_worst_pct);
-  std::printf("views 01-09 pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
-              "median %.3f%%; gross (all views) %d\n", all_posed_half, all_half,
+  std::string pooled;  // the views of 01-09 that ran
+  for (int view : views) {
+    if (view <= 9) pooled += (pooled.empty() ? "" : ",") + cv::format("%02d", view);
+  }
+  std::printf("views %s pooled: posed %d of %d half-in-view (%.1f%%), rotation median %.3f deg, translation "
+              "median %.3f%%; gross (all views) %d\n", pooled.c_str(), all_posed_half, all_half,
               all_half ? 100.0 * all_posed_half / all_half : 0.0, median(all_rot), median(all_trans), all_gross);
   return pass;
 }
