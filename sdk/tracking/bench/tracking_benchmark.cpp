@@ -69,6 +69,14 @@ std::map<std::string, double>& medians() {
   return m;
 }
 
+// Per benchmark, the wall-clock time of each timing stage over the frames posed by KLT and over
+// those posed by a detection: where a frame's time goes.
+using StageSamples = std::map<std::string, std::vector<double>>;
+std::map<std::string, std::map<std::string, StageSamples>>& stage_samples() {
+  static std::map<std::string, std::map<std::string, StageSamples>> s;
+  return s;
+}
+
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
@@ -115,6 +123,10 @@ void track_sequence(benchmark::State& state, bool klt, const std::string& name, 
       wall.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
       ms.push_back(thread_cpu_ms() - c0);
       posed += r.has_pose();
+      if (r.has_pose()) {
+        StageSamples& samples = stage_samples()[name][to_string(r.source)];
+        for (const auto& stage : r.timings.stages) samples[stage.stage].push_back(stage.milliseconds);
+      }
       benchmark::DoNotOptimize(r.inliers);
     }
   }
@@ -222,6 +234,13 @@ int main(int argc, char** argv) {
     std::printf("a frame with nothing to match (noise, as from LOST): %.2f ms, %.2fx the ORB baseline; without the "
                 "cluster stage %.2f ms (%.2fx with / without)\n", m.at("lost"), m.at("lost") / m.at("orb"),
                 m.at("lost_no_cluster"), m.at("lost") / m.at("lost_no_cluster"));
+  }
+  for (const char* name : {"full", "klt"}) {
+    for (const auto& [source, samples] : stage_samples()[name]) {
+      std::printf("%s, frames posed by %s: median ms per stage (wall clock):", name, source.c_str());
+      for (const auto& [stage, ms] : samples) std::printf(" %s %.3f (%zu)", stage.c_str(), median(ms), ms.size());
+      std::printf("\n");
+    }
   }
   return 0;
 }
