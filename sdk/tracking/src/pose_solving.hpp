@@ -21,6 +21,7 @@ inline cv::TermCriteria lm_criteria(int iterations) {
   return cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, iterations, FLT_EPSILON);
 }
 
+// The Laplacian sign our SURF stores in class_id: keypoints of opposite signs never match.
 inline int sign_bucket(const cv::KeyPoint& kp) { return kp.class_id > 0 ? 1 : 0; }
 
 inline int solver_flag(MinimalSolver s) {
@@ -32,8 +33,9 @@ inline int solver_flag(MinimalSolver s) {
   return cv::SOLVEPNP_AP3P;
 }
 
+// Reprojection error of each pair at `pose`, px, through the camera's distortion.
 inline std::vector<double> residuals(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
-                              const CameraIntrinsics& camera, const RigidTransform& pose) {
+                                     const CameraIntrinsics& camera, const RigidTransform& pose) {
   std::vector<cv::Point2f> projected;
   const cv::Vec3d rvec = pose.rodrigues();
   cv::projectPoints(points, rvec, pose.t, K_of(camera), camera.distortion_mat(), projected);
