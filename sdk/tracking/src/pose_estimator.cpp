@@ -432,8 +432,7 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   {
     std::vector<float> d;
     for (int i : refined.inliers) d.push_back(final_matches[i].distance);
-    std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-    max_distance = static_cast<float>(options_.guided_distance_factor) * d[d.size() / 2];
+    max_distance = descriptor_cap(std::move(d), options_.guided_distance_factor);
   }
   if (options_.guided_matching) {
     for (int round = 0; round < options_.guided_rounds; ++round) {
@@ -608,8 +607,16 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     const bool refuted_by_appearance = rival_looks_better && sole_best_looking;
     if (rival && may_swap && options_.rival_swap && (refuted_by_keypoints || refuted_by_appearance)) {
       const Rival& taken = refuted_by_appearance ? *best_looking : *rival;
+      // Under the winner's descriptor cap (from ratio-tested matches, the tighter scale), or where
+      // that lets too few through for a pose, under the rival's own: an alias on near-identical
+      // corners can have a far tighter cap than the true pose's matches meet (rig-a pair 1 -> 2: a
+      // quarter-turn alias whose cap of 0.068 let 3 of them through).
       GuidedPose s = guided_pose(keypoints, descriptors, taken.cam_from_world, max_distance,
                                  static_cast<std::size_t>(options_.min_inliers));
+      if (s.pose.inliers.empty() && taken.guided_cap > max_distance) {
+        s = guided_pose(keypoints, descriptors, taken.cam_from_world, taken.guided_cap,
+                        static_cast<std::size_t>(options_.min_inliers));
+      }
       if (!s.pose.inliers.empty()) {
         // Its own trace, kept only with the pose: a refused swap leaves the winner's as it was.
         std::optional<PoseTrace> swap_trace;

@@ -149,11 +149,13 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     if (best_count < options_.seed_inliers) continue;
     std::vector<cv::Point3f> r_points;
     std::vector<cv::Point2f> r_pixels;
+    std::vector<float> r_distances;
     cv::Vec2d mean_shift(0, 0);
     for (std::size_t k = 0; k < candidates.size(); ++k) {
       if (cell[k].x == INT_MIN || std::abs(cell[k].x - best_x) > 1 || std::abs(cell[k].y - best_y) > 1) continue;
       r_points.push_back(map.points[candidates[k].map]);
       r_pixels.push_back(keypoints[candidates[k].frame].pt);
+      r_distances.push_back(candidates[k].distance);
       mean_shift += shift[k];
     }
     mean_shift *= 1.0 / r_points.size();
@@ -164,8 +166,16 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     RefinedPose rival = refine_pose(r_points, r_pixels, map.camera, winner * motion,
                                   options_.ransac_threshold_px, options_.lm_iterations);
     if (static_cast<int>(rival.inliers.size()) < options_.seed_inliers) continue;
+    std::vector<float> support;
+    for (int i : rival.inliers) support.push_back(r_distances[i]);
+    float own_cap = descriptor_cap(std::move(support), options_.guided_distance_factor);
     GuidedPose g = guided_pose(keypoints, descriptors, rival.cam_from_world, max_distance, 4);
-    if (g.pose.inliers.size() > rival.inliers.size()) rival = std::move(g.pose);
+    if (g.pose.inliers.size() > rival.inliers.size()) {
+      rival = std::move(g.pose);
+      std::vector<float> guided;
+      for (int i : rival.inliers) guided.push_back(g.matches[i].distance);
+      own_cap = descriptor_cap(std::move(guided), options_.guided_distance_factor);
+    }
     // A rival that converged back onto the winner is the winner.
     const double moved = cv::norm(rival.cam_from_world.inverse().t - centre);
     if (rotation_angle_between(rival.cam_from_world.R, winner.R) < 1.0 * CV_PI / 180.0 && moved < bin) continue;
@@ -175,6 +185,7 @@ std::optional<PoseEstimator::Rival> PoseEstimator::best_rival(const std::vector<
     std::vector<uchar> flags;
     const Evidence e = evidence(keypoints, rival.cam_from_world, &flags);
     Rival candidate{rival.cam_from_world, e, turn * 90.0, 0, 0};
+    candidate.guided_cap = own_cap;
     for (std::size_t j = 0; j < flags.size(); ++j) {
       if (flags[j] == 0 || winner_flags[j] == 0) continue;
       candidate.winner_only += winner_flags[j] == 2 && flags[j] != 2;

@@ -44,6 +44,14 @@ inline std::vector<double> residuals(const std::vector<cv::Point3f>& points, con
   return r;
 }
 
+// The descriptor cap of guided matching around a pose: `factor` x the median descriptor distance
+// of the matches the pose stands on (0 when there are none).
+inline float descriptor_cap(std::vector<float> distances, double factor) {
+  if (distances.empty()) return 0.0f;
+  std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
+  return static_cast<float>(factor) * distances[distances.size() / 2];
+}
+
 // refine_pose with an inlier threshold per pair (`threshold_of(i)`, px).
 template <class ThresholdOf>
 RefinedPose refine_pose_with(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
@@ -108,10 +116,7 @@ SeedPairs seed_pairs(const RefinedPose& seed, const std::vector<cv::Point3f>& po
     min_y = std::min(min_y, pixels[i].y), max_y = std::max(max_y, pixels[i].y);
   }
   out.spread = !distance.empty() && max_x - min_x >= side && max_y - min_y >= side;
-  if (!distance.empty()) {
-    std::nth_element(distance.begin(), distance.begin() + distance.size() / 2, distance.end());
-    out.max_distance = static_cast<float>(factor) * distance[distance.size() / 2];
-  }
+  out.max_distance = descriptor_cap(std::move(distance), factor);
   return out;
 }
 

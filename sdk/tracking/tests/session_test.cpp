@@ -136,28 +136,38 @@ TEST(Session, ScansRealFramesWithTheStructuredLightScanner) {
 // The checkerboard's quarter-turn alias (rig-a, scan view 01, track the white-light frame of view 02,
 // where the board turned 88.5 deg): without the rival test a pose 90 deg off stands on ~100 inliers
 // at 0.2 px; its quarter-turn rival, found by voting, puts far more map points onto frame
-// keypoints, so the pose is refused as ambiguous. Pair 08 -> 02 (98 deg) keeps its right pose:
-// its best rival (the half turn) explains clearly fewer.
+// keypoints, so the pose is refused as ambiguous. That rival is the true pose, and it takes the
+// alias's place (the rival swap) only when it is matched under its own descriptor cap: the alias
+// stands on near-identical corners, and its cap let 3 of the true pose's matches through.
+// Pair 08 -> 02 (98 deg) keeps its right pose: its best rival (the half turn) explains clearly fewer.
 TEST(Session, RefusesTheCheckerboardsQuarterTurnAlias) {
   const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
   if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
   const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
   auto board_to_cam = [&](int view) { return rig_a_board_to_cam(dir, view); };
-  auto track_pair = [&](int a, int b, double rival_sigmas) {
+  auto track_pair = [&](int a, int b, double rival_sigmas, bool swap) {
     PoseEstimatorOptions pose;
     pose.rival_sigmas = rival_sigmas;
+    pose.rival_swap = swap;
     return rig_a_session(dir, rig, a, pose)->track(cv::imread(dir + cv::format("lightGrid%02d.png", b)));
   };
+  const double sigmas = SessionOptions{}.tracker.pose.rival_sigmas;
   const RigidTransform truth_12 = board_to_cam(2) * board_to_cam(1).inverse();
-  const FrameResult unchecked = track_pair(1, 2, 0.0);
+  const FrameResult unchecked = track_pair(1, 2, 0.0, true);
   ASSERT_TRUE(unchecked.has_pose()) << to_string(unchecked.reason);
   EXPECT_GT(rotation_error_deg(*unchecked.cam_from_world, truth_12), 45.0);
-  const FrameResult checked = track_pair(1, 2, SessionOptions{}.tracker.pose.rival_sigmas);
+  const FrameResult checked = track_pair(1, 2, sigmas, false);
   EXPECT_FALSE(checked.has_pose());
   EXPECT_EQ(checked.reason, TrackingReason::kAmbiguousPose);
   EXPECT_LT(checked.evidence_explained, checked.rival_explained);
+  const auto session_1 = rig_a_session(dir, rig, 1, PoseEstimatorOptions{});
+  const FrameResult swapped = session_1->track(cv::imread(dir + "lightGrid02.png"));
+  ASSERT_TRUE(swapped.has_pose()) << to_string(swapped.reason);
+  EXPECT_TRUE(swapped.rival_swapped);
+  EXPECT_LT(rotation_error_deg(*swapped.cam_from_world, truth_12), 1.5);  // measured 0.74 deg, 1.2 %
+  EXPECT_LT(cv::norm(swapped.cam_from_world->inverse().t - truth_12.inverse().t), 0.02 * median_map_depth(*session_1));
 
-  const FrameResult right = track_pair(8, 2, SessionOptions{}.tracker.pose.rival_sigmas);
+  const FrameResult right = track_pair(8, 2, sigmas, true);
   ASSERT_TRUE(right.has_pose()) << to_string(right.reason);
   EXPECT_LT(rotation_error_deg(*right.cam_from_world, board_to_cam(2) * board_to_cam(8).inverse()), 1.0);
   EXPECT_GT(right.evidence_explained, right.rival_explained);

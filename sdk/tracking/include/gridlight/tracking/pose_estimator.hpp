@@ -493,6 +493,9 @@ class PoseEstimator {
     int winner_only = 0, rival_only = 0;
     // Rivals (of the up to four turns) that lead the winner by rival_sigmas, this one included.
     int leading = 0;
+    // Its own descriptor cap for guided matching (guided_distance_factor x the median distance of
+    // the matches it stands on): a refuted winner's says nothing of it.
+    float guided_cap = 0;
     // The winner's lead in standard deviations of a fair split (negative: the rival leads).
     double margin() const {
       const int n = winner_only + rival_only;
