@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 
 #include "gridlight/core/error.hpp"
 #include "gridlight/features/surf.hpp"
@@ -205,18 +204,7 @@ std::vector<PoseEstimator::Match> PoseEstimator::match(const std::vector<cv::Key
     }
   }
   // A map point is seen at most once: keep the closest of the frame keypoints that chose it.
-  std::unordered_map<int, std::size_t> best;
-  std::vector<Match> unique;
-  for (const Match& m : out) {
-    auto it = best.find(m.map);
-    if (it == best.end()) {
-      best[m.map] = unique.size();
-      unique.push_back(m);
-    } else if (m.distance < unique[it->second].distance) {
-      unique[it->second] = m;
-    }
-  }
-  return unique;
+  return closest_per_key(out, [](const Match& m) { return m.map; });
 }
 
 void PoseEstimator::correspondences(const std::vector<Match>& matches, const std::vector<cv::KeyPoint>& keypoints,

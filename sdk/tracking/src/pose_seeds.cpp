@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include "pose_solving.hpp"
 #include "similarity_votes.hpp"
@@ -75,18 +74,7 @@ std::vector<PoseEstimator::Match> PoseEstimator::guided_match_radii(const std::v
     out.push_back({best_i, static_cast<int>(j), best});
   }
   // A frame keypoint serves one map point: the closest in descriptor.
-  std::unordered_map<int, std::size_t> by_frame;
-  std::vector<Match> unique;
-  for (const Match& m : out) {
-    auto it = by_frame.find(m.frame);
-    if (it == by_frame.end()) {
-      by_frame[m.frame] = unique.size();
-      unique.push_back(m);
-    } else if (m.distance < unique[it->second].distance) {
-      unique[it->second] = m;
-    }
-  }
-  return unique;
+  return closest_per_key(out, [](const Match& m) { return m.frame; });
 }
 
 PoseEstimator::WeakSeedPose PoseEstimator::weak_seed_pose(const std::vector<cv::KeyPoint>& keypoints,

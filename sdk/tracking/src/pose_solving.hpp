@@ -9,6 +9,7 @@
 #include <cfloat>
 #include <cmath>
 #include <optional>
+#include <unordered_map>
 #include <vector>
 
 #include "gridlight/tracking/pose_estimator.hpp"
@@ -50,6 +51,23 @@ inline float descriptor_cap(std::vector<float> distances, double factor) {
   if (distances.empty()) return 0.0f;
   std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
   return static_cast<float>(factor) * distances[distances.size() / 2];
+}
+
+// One match per key (`key_of(match)`: its map point or its frame keypoint), the closest in
+// descriptor, in the order the keys first appear.
+template <class MatchT, class KeyOf>
+std::vector<MatchT> closest_per_key(const std::vector<MatchT>& matches, const KeyOf& key_of) {
+  std::unordered_map<int, std::size_t> slot;
+  std::vector<MatchT> unique;
+  for (const MatchT& m : matches) {
+    const auto [it, added] = slot.emplace(key_of(m), unique.size());
+    if (added) {
+      unique.push_back(m);
+    } else if (m.distance < unique[it->second].distance) {
+      unique[it->second] = m;
+    }
+  }
+  return unique;
 }
 
 // refine_pose with an inlier threshold per pair (`threshold_of(i)`, px).
