@@ -14,6 +14,16 @@ cv::Matx33d rotation_from_yaw_pitch_roll(double yaw, double pitch, double roll) 
          rotation_from_rodrigues({0, yaw, 0});
 }
 
+WarpRotation EvaluationRotations::next() {
+  constexpr double deg = CV_PI / 180.0;
+  WarpRotation w;
+  w.yaw_deg = rng_.uniform(-12.0, 12.0);
+  w.pitch_deg = rng_.uniform(-12.0, 12.0);
+  w.roll_deg = rng_.uniform(-180.0, 180.0);
+  w.new_from_old = rotation_from_yaw_pitch_roll(w.yaw_deg * deg, w.pitch_deg * deg, w.roll_deg * deg);
+  return w;
+}
+
 cv::Mat rotate_view(const cv::Mat& image, const CameraIntrinsics& camera, const cv::Matx33d& new_from_old,
                     double* in_view) {
   const int w = image.cols, h = image.rows;

@@ -99,16 +99,12 @@ RigAWarp rig_a_warp(const std::string& dir, const RigCalibration& rig, int view,
   return w;
 }
 
-// Warp `k` of `view` in the rig-a evaluation run with `seed` (gridlight_track_rig_a_eval --seed),
-// its angles drawn as the evaluation draws them: printed to six digits they are not the same frame.
+// Warp `k` of `view` in the rig-a evaluation run with `seed` (gridlight_track_rig_a_eval --seed).
 RigAWarp rig_a_eval_warp(const std::string& dir, const RigCalibration& rig, unsigned seed, int view, int k) {
-  cv::RNG rng(seed * 1000 + view);
-  double yaw = 0, pitch = 0, roll = 0;
-  for (int i = 0; i <= k; ++i) {
-    yaw = rng.uniform(-12.0, 12.0), pitch = rng.uniform(-12.0, 12.0);
-    roll = rng.uniform(-180.0, 180.0);
-  }
-  return rig_a_warp(dir, rig, view, yaw, pitch, roll);
+  tracking_testing::EvaluationRotations rotations(seed, view);
+  tracking_testing::WarpRotation w;
+  for (int i = 0; i <= k; ++i) w = rotations.next();
+  return rig_a_warp(dir, rig, view, w.yaw_deg, w.pitch_deg, w.roll_deg);
 }
 
 // The product path on real captures: the structured-light Scanner decodes rig-a's colour-grid

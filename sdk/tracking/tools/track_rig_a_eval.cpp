@@ -521,15 +521,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
   for (int view : views) {
     Session session(rig, pattern, eval_options());
     const cv::Mat white = read(view_file("lightGrid", view));
-    // The warps of a view are drawn from its own stream, so a view's frames do not depend on which
-    // other views run, and a view without a map still has the frames it would have been tracked on.
-    cv::RNG rng(seed * 1000 + view);
-    auto next_warp = [&](cv::Matx33d& R, double& in_view, double& yaw, double& pitch, double& roll) {
-      yaw = rng.uniform(-12.0, 12.0) * kDeg, pitch = rng.uniform(-12.0, 12.0) * kDeg;
-      roll = rng.uniform(-180.0, 180.0) * kDeg;
-      R = tracking_testing::rotation_from_yaw_pitch_roll(yaw, pitch, roll);
-      return tracking_testing::rotate_view(white, rig.camera, R, &in_view);
-    };
+    // A view without a map still has the frames it would have been tracked on.
+    tracking_testing::EvaluationRotations rotations(seed, view);
     ScanResult scan;
     try {
       scan = session.scan(read(view_file("colorGrid", view)), white);
@@ -538,9 +531,8 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
       // the bar counts them.
       int half = 0;
       for (int k = 0; k < per_view; ++k) {
-        cv::Matx33d R;
-        double in_view = 0, yaw, pitch, roll;
-        next_warp(R, in_view, yaw, pitch, roll);
+        double in_view = 0;
+        tracking_testing::rotate_view(white, rig.camera, rotations.next().new_from_old, &in_view);
         if (in_view >= 0.5) ++half;
       }
       std::printf("%02d   no map, %d of %d warps half in view, none posed: %s\n", view, half, per_view, e.what());
@@ -562,9 +554,10 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::vector<double> rot, trans;
     std::map<std::string, int> reasons;
     for (int k = 0; k < per_view; ++k) {
-      cv::Matx33d R;
-      double in_view = 0, yaw, pitch, roll;
-      const cv::Mat frame = next_warp(R, in_view, yaw, pitch, roll);
+      const tracking_testing::WarpRotation warp = rotations.next();
+      const cv::Matx33d& R = warp.new_from_old;
+      double in_view = 0;
+      const cv::Mat frame = tracking_testing::rotate_view(white, rig.camera, R, &in_view);
       const double cpu_start = thread_cpu_ms();
       const FrameResult r = session.track(frame);
       track_cpu_ms.push_back(thread_cpu_ms() - cpu_start);
@@ -626,7 +619,7 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
         }
       }
       if (csv) {
-        csv << "rotation," << view << ",," << k << ',' << yaw / kDeg << ',' << pitch / kDeg << ',' << roll / kDeg << ','
+        csv << "rotation," << view << ",," << k << ',' << warp.yaw_deg << ',' << warp.pitch_deg << ',' << warp.roll_deg << ','
             << in_view << ',' << to_string(r.state) << ",\"" << to_string(r.reason) << "\"," << r.inliers << ','
             << r.rms_px << ',' << (r.has_pose() ? std::to_string(e.rotation_deg) : "") << ','
             << (r.has_pose() ? std::to_string(e.translation_percent) : "") << ',' << r.sigma.rotation_deg << ',' << r.sigma.position_percent
