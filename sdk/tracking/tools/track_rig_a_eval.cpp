@@ -59,7 +59,10 @@
 //                 keypoint at their true projection, their descriptor rank, how many of them are a
 //                 quarter turn off the frame's usual angle difference and their rank when map
 //                 descriptors may take their best quarter turn, and how many right ones the ratio
-//                 test, RANSAC, refinement and the final (guided) inliers keep.
+//                 test, RANSAC, refinement and the final (guided) inliers keep; then the frames
+//                 with at least 6 / min_inliers right nearest neighbours and right ratio-test
+//                 matches (a ceiling for what the steps after matching can pose), and how far the
+//                 right nearest neighbours lie from their true projection.
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -234,6 +237,13 @@ struct LossCounts {
   // rank when every map descriptor may take its best quarter turn (turn_surf_descriptors).
   double quarter_off = 0, rank0_turned = 0, rank_lt5_turned = 0;
   double ratio = 0, ratio_ok = 0, ransac = 0, ransac_ok = 0, refined = 0, refined_ok = 0, final_in = 0, final_ok = 0;
+  // Frames (not means) with at least 6 / min_inliers right pairs among the nearest neighbours and
+  // among the ratio-test matches: a ceiling on what any seed and verification downstream can pose.
+  int rank0_frames[2] = {0, 0}, ratio_ok_frames[2] = {0, 0};
+  int min_inliers = 0;
+  // Squared offsets of the right nearest-neighbour keypoints from the true projection: how well
+  // the keypoints are placed (the hit radius bounds it).
+  double rank0_offset_sq = 0;
   std::map<std::string, int> reasons;
 };
 
@@ -250,6 +260,8 @@ void diagnose_frame(const SurfaceMap& map, const std::vector<cv::Mat>& turned, c
                     truth_px);
   auto correct = [&](int frame_i, int map_j) { return cv::norm(kps[frame_i].pt - truth_px[map_j]) <= kHitPx; };
   ++c.frames;
+  const double rank0_before = c.rank0, ratio_ok_before = c.ratio_ok;
+  c.min_inliers = estimator.options().min_inliers;
   std::vector<double> turns;  // frame angle - map angle of the right pairs, degrees
   for (std::size_t j = 0; j < map.points.size(); ++j) {
     int hit = -1, hit_sign = -1;
@@ -278,7 +290,11 @@ void diagnose_frame(const SurfaceMap& map, const std::vector<cv::Mat>& turned, c
       rank += dk < d;
       rank_t += dkt < dt;
     }
-    if (rank == 0) ++c.rank0;
+    if (rank == 0) {
+      ++c.rank0;
+      const cv::Point2f d = kps[hit_sign].pt - truth_px[j];
+      c.rank0_offset_sq += static_cast<double>(d.x) * d.x + static_cast<double>(d.y) * d.y;
+    }
     if (rank < 5) ++c.rank_lt5;
     c.rank0_turned += rank_t == 0;
     c.rank_lt5_turned += rank_t < 5;
@@ -311,6 +327,11 @@ void diagnose_frame(const SurfaceMap& map, const std::vector<cv::Mat>& turned, c
   count(t.matches, &t.ransac_inliers, c.ransac, c.ransac_ok);
   count(t.matches, &t.refined_inliers, c.refined, c.refined_ok);
   count(t.final_pairs, &t.final_inliers, c.final_in, c.final_ok);
+  for (int k = 0; k < 2; ++k) {
+    const double at_least = k == 0 ? 6 : c.min_inliers;
+    c.rank0_frames[k] += c.rank0 - rank0_before >= at_least;
+    c.ratio_ok_frames[k] += c.ratio_ok - ratio_ok_before >= at_least;
+  }
   if (est.cam_from_world && rotation_angle_between(est.cam_from_world->R, truth.R) / kDeg > 5) {
     int right = 0;
     for (int k : t.final_inliers) right += correct(t.final_pairs[k].first, t.final_pairs[k].second);
@@ -351,6 +372,10 @@ void print_losses(int view, const LossCounts& c) {
               c.rank0_turned / n, c.rank_lt5_turned / n, c.ratio_ok / n, c.ratio / n,
               c.ransac_ok / n, c.ransac / n, c.refined_ok / n, c.refined / n, c.final_ok / n, c.final_in / n,
               reasons_summary(c.reasons).c_str());
+  std::printf("      frames with >= 6 / >= %d right nearest neighbours: %d / %d of %d; right ratio-test matches: %d / %d; "
+              "right nearest neighbours %.2f px RMS from the true projection\n",
+              c.min_inliers, c.rank0_frames[0], c.rank0_frames[1], c.frames, c.ratio_ok_frames[0], c.ratio_ok_frames[1],
+              c.rank0 > 0 ? std::sqrt(c.rank0_offset_sq / c.rank0) : 0.0);
 }
 
 std::vector<RigidTransform> board_poses() {
