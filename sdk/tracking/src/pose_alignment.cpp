@@ -44,6 +44,21 @@ PoseEstimator::PatchAlignment PoseEstimator::align_on_patches(const cv::Mat& fra
   return out;
 }
 
+AppearanceScore PoseEstimator::located_score(const cv::Mat& frame_half, const RigidTransform& pose) const {
+  const AppearanceLocation located = appearance_.locate(frame_half, pose, options_.alignment);
+  AppearanceScore out;
+  out.visible = located.visible;
+  if (located.matches.empty()) return out;
+  std::vector<cv::Point3f> points;
+  std::vector<cv::Point2f> pixels;
+  for (const AppearanceMatch& m : located.matches) {
+    points.push_back(m.point);
+    pixels.push_back(m.pixel);
+  }
+  for (double r : residuals(points, pixels, map_->camera, pose)) out.agreeing += r < options_.alignment_threshold_px;
+  return out;
+}
+
 std::optional<PoseEstimator::AlignedPose> PoseEstimator::align_by_appearance(AppearanceFrame& frame,
                                                                           const RefinedPose& refined,
                                                                           const std::vector<cv::Point3f>& points,

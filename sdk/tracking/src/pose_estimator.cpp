@@ -445,6 +445,32 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
   if (options_.planar_thickness_fraction > 0 || options_.second_opinion) {
     est.reason = resolve_planar_twin(points, pixels, map_->camera, options_, refined, &twin);
     timer.lap(est.timings, "planar");
+    // Faint keypoints fit a plane's two poses about equally; its patches, placed by each, need not.
+    if (est.reason == TrackingReason::kAmbiguousPose && twin && options_.patch_refinement && !frame.grey.empty() &&
+        !appearance_.empty()) {
+      const cv::Mat& frame_half = frame.half_resolution();
+      const PatchAlignment own = align_on_patches(frame_half, refined.cam_from_world, {}, {});
+      const PatchAlignment other = align_on_patches(frame_half, *twin, {}, {});
+      const auto share = [&](const PatchAlignment& a) {
+        return a.aligned && a.patches >= options_.alignment_min_patches && a.visible > 0
+                   ? static_cast<double>(a.patches) / a.visible
+                   : 0.0;
+      };
+      const double own_share = share(own), other_share = share(other);
+      // Both placed onto one pose (within a degree) say there was one pose all along.
+      const bool converged = own_share > 0 && other_share > 0 &&
+                             rotation_angle_between(own.pose.cam_from_world.R, other.pose.cam_from_world.R) <
+                                 1.0 * CV_PI / 180.0;
+      if (std::max(own_share, other_share) >= options_.alignment_min_fraction &&
+          (converged || std::abs(own_share - other_share) >= options_.appearance_rival_margin)) {
+        const PatchAlignment& kept = own_share > other_share ? own : other;
+        if (own_share < other_share) twin = refined.cam_from_world;
+        refined = refine_pose(points, pixels, map_->camera, kept.pose.cam_from_world, options_.ransac_threshold_px,
+                              options_.lm_iterations);
+        est.reason = TrackingReason::kNone;
+      }
+      timer.lap(est.timings, "refinement");
+    }
   }
   bool ill_conditioned = false;  // refused for the conditioning alone
   if (est.reason == TrackingReason::kNone) {
@@ -477,6 +503,35 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       }
     }
     timer.lap(est.timings, "alignment");
+  }
+  // Step 3c'' (patch_refinement): the keypoints chose the pose; the patches place it, before the
+  // rivals and the appearance judge it (a pose degrees off locates few patches, as do its rivals).
+  if (est.reason == TrackingReason::kNone && options_.patch_refinement && !frame.grey.empty() && !appearance_.empty()) {
+    const PatchAlignment on_patches = align_on_patches(frame.half_resolution(), refined.cam_from_world, {}, {});
+    est.refined_patches = on_patches.patches;
+    est.refinement_visible = on_patches.visible;
+    timer.lap(est.timings, "refinement");
+    if (!on_patches.aligned || on_patches.patches < options_.alignment_min_patches ||
+        !(on_patches.patches >= options_.alignment_min_fraction * on_patches.visible)) {
+      est.reason = TrackingReason::kImplausiblePose;
+      return est;
+    }
+    refined.cam_from_world = on_patches.pose.cam_from_world;
+    est.sigma = on_patches.sigma;
+    est.patch_refined = true;
+    // The keypoint inliers and their RMS, recounted on the refined pose.
+    const std::vector<double> r = residuals(points, pixels, map_->camera, refined.cam_from_world);
+    refined.inliers.clear();
+    double sum = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      if (r[i] < options_.ransac_threshold_px) {
+        refined.inliers.push_back(static_cast<int>(i));
+        sum += r[i] * r[i];
+      }
+    }
+    refined.rms_px = refined.inliers.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(refined.inliers.size()));
+    est.inliers = static_cast<int>(refined.inliers.size());
+    est.rms_px = refined.rms_px;
   }
   // The pose is final from here on (the rivals only judge it, a swap returns its own estimate).
   if (est.reason == TrackingReason::kNone && options_.rival_sigmas > 0) {
@@ -522,8 +577,16 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     // Only where there is something to compare the pose with.
     if (!frame.grey.empty() && (!tried.empty() || twin || est.appearance_aligned)) {
       const cv::Mat& frame_half = frame.half_resolution();
-      est.appearance = appearance_.score(frame_half, refined.cam_from_world, options_.appearance_min_correlation,
-                                         options_.appearance_max_view_angle_deg);
+      // On faint texture (patch_refinement) nearly every patch agrees wherever a pose puts it (blank
+      // paper correlates with blank paper), so poses are compared by the patches the frame shows
+      // exactly where each puts them instead.
+      const auto score = [&](const RigidTransform& pose) {
+        return options_.patch_refinement
+                   ? located_score(frame_half, pose)
+                   : appearance_.score(frame_half, pose, options_.appearance_min_correlation,
+                                       options_.appearance_max_view_angle_deg);
+      };
+      est.appearance = score(refined.cam_from_world);
       // Every rival tried, not only the one the keypoints favour. The one that looks best may take
       // the pose's place only when it also looks clearly better than every other rival: on rig-a
       // seed 14 view 01 warp 80 (120 per view) three rivals agreed equally (77 %, the true pose
@@ -533,14 +596,11 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       // than they are (rig-a seed 13 view 07 warp 78, 120 per view: a clustered seed 5 % off,
       // aligned, 77 % agreeing; its rivals unaligned 72 %, the true pose 100 %).
       const auto looks = [&](const RigidTransform& pose) {
-        AppearanceScore a = appearance_.score(frame_half, pose, options_.appearance_min_correlation,
-                                              options_.appearance_max_view_angle_deg);
-        if (est.appearance_aligned) {
+        AppearanceScore a = score(pose);
+        if (est.appearance_aligned && !options_.patch_refinement) {
           const PatchAlignment aligned = align_on_patches(frame_half, pose, {}, {});
           if (aligned.aligned) {
-            const AppearanceScore b = appearance_.score(frame_half, aligned.pose.cam_from_world,
-                                                        options_.appearance_min_correlation,
-                                                        options_.appearance_max_view_angle_deg);
+            const AppearanceScore b = score(aligned.pose.cam_from_world);
             if (b.visible >= options_.appearance_min_visible && b.fraction() > a.fraction()) a = b;
           }
         }

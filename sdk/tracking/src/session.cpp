@@ -2,7 +2,10 @@
 
 #include "gridlight/core/error.hpp"
 
+#include <algorithm>
+#include <limits>
 #include <memory>
+#include <optional>
 
 namespace gridlight {
 
@@ -20,6 +23,12 @@ SurfOptions SessionOptions::default_frame_features() {
   return o;
 }
 
+void FaintTextureOptions::check() const {
+  if (!(hessian_threshold > 0)) throw InvalidArgument("session: faint.hessian_threshold must be > 0");
+  if (max_keypoints < 0) throw InvalidArgument("session: faint.max_keypoints must be >= 0 (0: no cap)");
+  if (!(max_rms_px > 0)) throw InvalidArgument("session: faint.max_rms_px must be > 0");
+}
+
 void SessionOptions::check() const {
   scan.check();
   map.check();
@@ -27,6 +36,7 @@ void SessionOptions::check() const {
   smoothing.check();
   map_features.check();
   frame_features.check();
+  faint.check();
   if (map_features.extended != frame_features.extended || map_features.upright != frame_features.upright) {
     throw InvalidArgument("session: map and frame features must agree on extended and upright");
   }
@@ -69,10 +79,30 @@ ScanResult Session::scan(const cv::Mat& pattern_frame, const cv::Mat& reference_
 }
 
 void Session::build_map(const ScanResult& scan, const cv::Mat& reference_frame) {
-  cv::Ptr<Surf> map_detector = Surf::create(options_.map_features);
   SurfaceMapStats stats;
-  SurfaceMap map = build_surface_map(reference_frame, scan, rig_.camera, *map_detector, options_.map, &stats, rig_.units);
-  set_map(std::move(map));
+  std::optional<SurfaceMap> map;
+  try {
+    cv::Ptr<Surf> map_detector = Surf::create(options_.map_features);
+    map = build_surface_map(reference_frame, scan, rig_.camera, *map_detector, options_.map, &stats, rig_.units);
+  } catch (const InvalidArgument& e) {
+    // Only a surface that anchors too few keypoints is tried again; bad input stays refused.
+    const bool too_few = stats.detected > 0 && stats.kept < options_.map.min_points;
+    if (!too_few || !options_.faint.enabled ||
+        !(options_.faint.hessian_threshold < options_.map_features.hessian_threshold)) {
+      throw;
+    }
+    SurfOptions faint = options_.map_features;
+    faint.hessian_threshold = options_.faint.hessian_threshold;
+    cv::Ptr<Surf> faint_detector = Surf::create(faint);
+    stats = {};
+    try {
+      map = build_surface_map(reference_frame, scan, rig_.camera, *faint_detector, options_.map, &stats, rig_.units);
+    } catch (const InvalidArgument& again) {
+      throw InvalidArgument(std::string(e.what()) + "; at the faint-texture threshold " +
+                            std::to_string(options_.faint.hessian_threshold) + ": " + again.what());
+    }
+  }
+  set_map(std::move(*map));
   map_stats_ = stats;
 }
 
@@ -91,8 +121,26 @@ void Session::set_map(SurfaceMap map) {
   cv::Vec3d centroid(0, 0, 0);
   for (const cv::Point3f& p : map.points) centroid += cv::Vec3d(p.x, p.y, p.z);
   centroid *= 1.0 / static_cast<double>(map.points.size());
-  auto tracker = std::make_unique<Tracker>(std::move(map), Surf::create(options_.frame_features), options_.tracker);
+  // A map with keypoints the session's own map detector would not have kept was built at a lower
+  // threshold, for a faint surface: frames are detected down to it, and poses placed on the patches.
+  float weakest = std::numeric_limits<float>::infinity();
+  for (const cv::KeyPoint& k : map.keypoints) weakest = std::min(weakest, k.response);
+  const bool faint = options_.faint.enabled && weakest < options_.map_features.hessian_threshold;
+  SurfOptions frame_features = options_.frame_features;
+  TrackerOptions tracker_options = options_.tracker;
+  if (faint) {
+    frame_features.hessian_threshold = std::min(frame_features.hessian_threshold, options_.faint.hessian_threshold);
+    if (frame_features.max_keypoints > 0) {
+      frame_features.max_keypoints = options_.faint.max_keypoints > 0
+                                         ? std::max(frame_features.max_keypoints, options_.faint.max_keypoints)
+                                         : 0;
+    }
+    tracker_options.pose.max_rms_px = std::max(tracker_options.pose.max_rms_px, options_.faint.max_rms_px);
+    tracker_options.pose.patch_refinement = true;
+  }
+  auto tracker = std::make_unique<Tracker>(std::move(map), Surf::create(frame_features), tracker_options);
   tracker_ = std::move(tracker);
+  faint_ = faint;
   map_centroid_ = centroid;
   smoother_.reset();
   map_stats_ = {};

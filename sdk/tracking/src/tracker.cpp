@@ -192,6 +192,9 @@ FrameResult Tracker::track_detection(const cv::Mat& grey) {
   r.appearance_aligned = est.appearance_aligned;
   r.aligned_patches = est.aligned_patches;
   r.alignment_visible = est.alignment_visible;
+  r.patch_refined = est.patch_refined;
+  r.refined_patches = est.refined_patches;
+  r.refinement_visible = est.refinement_visible;
   r.guided_matches = est.guided_matches;
   r.weak_seed_tried = est.weak_seed_tried;
   r.weak_seed_kept = est.weak_seed_kept;

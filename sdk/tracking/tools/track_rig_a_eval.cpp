@@ -657,6 +657,10 @@ bool run_rotation(const RigCalibration& rig, const PatternDescriptor& pattern, i
     std::printf("%02d  %4zu  %5d  %5d        %5d (%5.1f%%)  %7.3f  %7.3f  %8.3f   %4d   %s\n", view, session.map().size(),
                 per_view, half, posed_half, half ? 100.0 * posed_half / half : 0.0, median(rot), max_rot, median(trans),
                 gross, reasons_summary(reasons).c_str());
+    if (session.faint_texture()) {
+      std::printf("    faint texture: map at Hessian %.0f (SessionOptions::faint), frames at that threshold, poses "
+                  "refined on the patches\n", session.options().faint.hessian_threshold);
+    }
     print_board_plane_error(view, session.map(), scan, board_to_cam);
     if (g_diagnose) diagnosis.emplace_back(view, losses);
     all_gross += gross;

@@ -47,6 +47,11 @@
 //               and the joint pairs pin it (options: appearance_alignment). The patches fit an
 //               alias of a repetitive pattern as well, so an aligned pose must also look clearly
 //               better than its rivals and twin at step 3e.
+//  3c''. patches (patch_refinement: off by default, on for a map of faint texture, see Session)
+//               the pose is placed on the appearance patches alone, the keypoints having only
+//               chosen it, and refused when they do not fit it; a twin refusal of 3c is lifted
+//               when the patches bring pose and twin onto one pose or clearly prefer one; and 3e
+//               compares poses by the patches located where each puts them.
 //  3d. rivals   (planar inliers, rival_sigmas > 0) negative evidence against a symmetric alias: a
 //               repetitive planar pattern (a checkerboard) fits the pose turned by a quarter or half
 //               turn about the plane normal, or shifted by a period, as well as the true one, on
@@ -286,6 +291,22 @@ struct PoseEstimatorOptions {
   int alignment_min_patches = 40;
   double alignment_min_fraction = 0.2;
   AppearanceLocateOptions alignment;
+  // Refinement on the patches, for faint texture (off by default; the Session turns it on for a
+  // map of faint texture, SessionOptions::faint). Faint keypoints (rig-a view 09's calendar lines
+  // at Hessian 15 sit ~1 px from their true place, the board's corners 0.5 px) give poses 1-4 deg
+  // off that fit them better than the truth does; the patches, located to a fraction of a pixel
+  // over all the surface in view, place the pose instead. Needs the frame (estimate() without one
+  // runs none of this). Three changes:
+  // - Step 3c'', after step 3c': the pose is refined on the map's appearance patches alone
+  //   (alignment_rounds rounds as in step 3c', without the keypoints) and replaced by that pose
+  //   when the last round fits alignment_min_patches patches and alignment_min_fraction of those
+  //   visible; otherwise it is refused (kImplausiblePose). Then steps 3d-3e judge it.
+  // - Step 3c: a pose refused for its planar twin is kept when the patches, aligned from the pose
+  //   and from the twin, either bring both onto one pose (within a degree) or fit one of them by
+  //   appearance_rival_margin of the visible patches more.
+  // - Step 3e compares poses by located_score() (patches found within alignment_threshold_px of
+  //   where a pose puts them) instead of the agreement, which blank paper gives any pose.
+  bool patch_refinement = false;
 
   // Throws InvalidArgument naming the field.
   void check() const;
@@ -324,6 +345,10 @@ struct PoseEstimate {
   // is the aligned one when appearance_aligned.
   bool appearance_aligned = false;
   int aligned_patches = 0, alignment_visible = 0;
+  // Step 3c'' (patch_refinement): the pose is the one refined on the patches; its located patches
+  // that fit it, of those visible (also filled when the refinement refused the pose).
+  bool patch_refined = false;
+  int refined_patches = 0, refinement_visible = 0;
   // Step 2c: whether a weak seed was tried, its inliers, and the guided matches of its last round
   // (0 when not tried); the pose stands on it when weak_seed_kept.
   bool weak_seed_tried = false, weak_seed_kept = false;
@@ -338,7 +363,7 @@ struct PoseEstimate {
   std::vector<cv::Point2f> inlier_pixels;
   std::vector<cv::Point3f> inlier_points;
   std::vector<int> inlier_map_indices;
-  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "alignment", "rivals", "appearance"
+  StageTimings timings;  // "match", "pnp", and those of the steps that ran: "support", "weak", "cluster", "guided", "planar", "alignment", "rivals", "appearance", "refinement"
 };
 
 // What each step of one estimate kept, for evaluation against ground truth (where the right
@@ -478,6 +503,9 @@ class PoseEstimator {
     PoseSigma sigma;
     int patches = 0, visible = 0;
   };
+  // The patches visible under `pose` (located with room to slide) and, as `agreeing`, those the
+  // frame shows within alignment_threshold_px of where the pose puts them (AppearanceModel::locate).
+  AppearanceScore located_score(const cv::Mat& frame_half, const RigidTransform& pose) const;
   PatchAlignment align_on_patches(const cv::Mat& frame_half, const RigidTransform& start,
                                   std::vector<cv::Point3f> keypoint_points,
                                   std::vector<cv::Point2f> keypoint_pixels) const;

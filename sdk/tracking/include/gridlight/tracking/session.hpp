@@ -35,6 +35,23 @@
 
 namespace gridlight {
 
+// A surface of faint texture (a printed sheet of thin lines: rig-a view 09 anchors 10 keypoints
+// at the default threshold, a checkerboard board 300-550): when the map at map_features'
+// threshold has fewer than map.min_points points, it is built again at hessian_threshold. A map
+// whose weakest keypoint lies below map_features' threshold (that one, or one loaded from a file)
+// is tracked as faint: frames are detected at hessian_threshold with up to max_keypoints
+// keypoints (a few times a normal frame's cost), and the estimator refines every pose on the
+// map's appearance patches (PoseEstimatorOptions::patch_refinement), since such keypoints sit
+// about twice as far from their true place as a board's, allowing their RMS up to max_rms_px.
+struct FaintTextureOptions {
+  bool enabled = true;
+  double hessian_threshold = 15.0;
+  int max_keypoints = 3000;
+  double max_rms_px = 1.5;
+  // Throws InvalidArgument naming the field.
+  void check() const;
+};
+
 struct SessionOptions {
   ScanOptions scan;  // the structured-light scanner's (decoder and reconstruction)
   SurfaceMapOptions map;
@@ -45,6 +62,7 @@ struct SessionOptions {
   // describe alike; only the thresholds and the caps may differ.
   SurfOptions map_features = default_map_features();
   SurfOptions frame_features = default_frame_features();
+  FaintTextureOptions faint;
 
   static SurfOptions default_map_features();
   static SurfOptions default_frame_features();
@@ -87,6 +105,8 @@ class Session {
   const SurfaceMap& working_map() const;
   int working_map_points() const;  // its size (0 when there is no map)
   const SurfaceMapStats& map_stats() const { return map_stats_; }
+  // Whether the map is tracked as one of faint texture (FaintTextureOptions); false without a map.
+  bool faint_texture() const { return tracker_ != nullptr && faint_; }
   const RigCalibration& rig() const { return rig_; }
   const SessionOptions& options() const { return options_; }
 
@@ -98,6 +118,7 @@ class Session {
   std::unique_ptr<Tracker> tracker_;
   PoseSmoother smoother_;
   cv::Vec3d map_centroid_ = {0, 0, 0};  // the smoother's scene distance is measured to it
+  bool faint_ = false;
 };
 
 }  // namespace gridlight

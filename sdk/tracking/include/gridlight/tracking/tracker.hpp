@@ -133,6 +133,10 @@ struct FrameResult {
   // located patches of those visible.
   bool appearance_aligned = false;
   int aligned_patches = 0, alignment_visible = 0;
+  // Refinement on the patches (PoseEstimate, step 3c'', faint texture): the pose is the one placed
+  // on this many located patches of those visible.
+  bool patch_refined = false;
+  int refined_patches = 0, refinement_visible = 0;
   // Guided matching (PoseEstimate): matches of its last round after a pose (step 3b), and from a
   // weak seed (step 2c: tried, the seed's inliers, its guided matches, whether the pose stands on it).
   int guided_matches = 0;
