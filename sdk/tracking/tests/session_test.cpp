@@ -307,6 +307,72 @@ TEST(Session, AnIllConditionedPoseIsAlignedOnTheAppearancePatches) {
   EXPECT_LT(100.0 * cv::norm(r.cam_from_world->inverse().t) / distance, 0.5);
 }
 
+// A surface of faint texture: rig-a view 09, a printed calendar sheet, anchors 10 keypoints at the
+// map threshold (300) and is refused; mapped again at the faint threshold (SessionOptions::faint)
+// it has hundreds. Its keypoints sit ~1 px from their true place, and the pose they give can be
+// degrees off (seed 1 warp 0: 3.0 deg / 5.2 % on 44 inliers, 31 of them right matches); placed on
+// the map's appearance patches it is within a few tenths. The plain cylinder of view 10 gets a
+// faint map too, and no wrong pose from it.
+TEST(Session, MapsAFaintSurfaceAtTheFaintThresholdAndPlacesItsPosesOnThePatches) {
+  const std::string dir = std::string(GRIDLIGHT_DATA_DIR) + "/procam/rig-a/";
+  if (!std::filesystem::exists(dir + "calibration.yml")) GTEST_SKIP() << "no rig-a data at " << dir;
+  const RigCalibration rig = load_rig(dir + "calibration.yml").rig;
+  SessionOptions bad;
+  bad.faint.hessian_threshold = 0;
+  EXPECT_THROW(bad.check(), InvalidArgument);
+  bad = {};
+  bad.faint.max_rms_px = -1;
+  EXPECT_THROW(bad.check(), InvalidArgument);
+
+  SessionOptions o;
+  o.tracker.independent = true;
+  const PatternDescriptor pattern = make_pattern(rig.projector.image_size, {1920, 1440});
+  const cv::Mat pattern_frame = cv::imread(dir + "colorGrid09.png"), white = cv::imread(dir + "lightGrid09.png");
+  SessionOptions without = o;
+  without.faint.enabled = false;
+  Session refused(rig, pattern, without);
+  EXPECT_THROW(refused.scan(pattern_frame, white), InvalidArgument);
+  EXPECT_FALSE(refused.has_map());
+  EXPECT_FALSE(refused.faint_texture());
+
+  Session s(rig, pattern, o);
+  s.scan(pattern_frame, white);
+  ASSERT_TRUE(s.has_map());
+  EXPECT_TRUE(s.faint_texture());
+  EXPECT_GT(s.map().size(), 300u);
+  float weakest = 1e9f;
+  for (const cv::KeyPoint& k : s.map().keypoints) weakest = std::min(weakest, k.response);
+  EXPECT_LT(weakest, SessionOptions{}.map_features.hessian_threshold);
+  EXPECT_GE(weakest, SessionOptions{}.faint.hessian_threshold);
+  const double distance = median_map_depth(s);
+
+  const RigAWarp warp = rig_a_eval_warp(dir, rig, 1, 9, 0);
+  EXPECT_NEAR(warp.in_view, 0.60, 0.01);
+  const FrameResult r = s.track(warp.frame);
+  ASSERT_TRUE(r.has_pose()) << to_string(r.reason);
+  EXPECT_TRUE(r.patch_refined);
+  EXPECT_GE(r.refined_patches, PoseEstimatorOptions{}.alignment_min_patches);
+  EXPECT_GT(r.timings.get("refinement"), 0.0);
+  const RigidTransform truth{warp.R, {0, 0, 0}};
+  EXPECT_LT(rotation_error_deg(*r.cam_from_world, truth), 0.5);
+  EXPECT_LT(100.0 * cv::norm(r.cam_from_world->inverse().t) / distance, 1.0);
+
+  Session cylinder(rig, pattern, o);
+  cylinder.scan(cv::imread(dir + "colorGrid10.png"), cv::imread(dir + "lightGrid10.png"));
+  EXPECT_TRUE(cylinder.faint_texture());
+  const double cylinder_distance = median_map_depth(cylinder);
+  for (int k = 0; k < 12; ++k) {
+    const RigAWarp w = rig_a_eval_warp(dir, rig, 1, 10, k);
+    const FrameResult c = cylinder.track(w.frame);
+    if (!c.has_pose()) {
+      EXPECT_NE(c.reason, TrackingReason::kNone);
+      continue;
+    }
+    EXPECT_LT(rotation_error_deg(*c.cam_from_world, RigidTransform{w.R, {0, 0, 0}}), 5.0) << "warp " << k;
+    EXPECT_LT(100.0 * cv::norm(c.cam_from_world->inverse().t) / cylinder_distance, 5.0) << "warp " << k;
+  }
+}
+
 // The patches align an alias of the checkerboard as readily as the true pose, so an aligned pose
 // must look clearly better than its rivals. Rig-a view 04 turned by yaw -10.97, pitch 11.14, roll
 // 18.23 deg (seed 22, warp 107 at 120 per view; a third of the reference in view): the clustered
