@@ -95,7 +95,7 @@ double g_rival_sigmas = -1;
 int g_rival_swap = -1, g_swap_sole = -1;
 int g_weak_strict = -1;
 int g_quarter_turns = -1;
-double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1;
+double g_map_hessian = -1, g_frame_hessian = -1, g_ransac_px = -1, g_max_rms = -1, g_min_ratio = -1;
 int g_support_inliers = -1;
 double g_refined_fraction = -1, g_planar_thickness = -1;
 int g_second_opinion = -1;
@@ -122,6 +122,7 @@ SessionOptions eval_options() {
   if (g_frame_cap > 0) o.frame_features.max_keypoints = g_frame_cap;
   if (g_ransac_px > 0) o.tracker.pose.ransac_threshold_px = g_ransac_px;
   if (g_max_rms > 0) o.tracker.pose.max_rms_px = g_max_rms;
+  if (g_min_ratio >= 0) o.tracker.pose.min_inlier_ratio = g_min_ratio;
   if (g_candidate_k >= 0) o.tracker.pose.candidate_k = g_candidate_k;
   if (g_min_inliers > 0) o.tracker.pose.min_inliers = g_min_inliers;
   if (g_seed_inliers > 0) o.tracker.pose.seed_inliers = g_seed_inliers;
@@ -820,6 +821,7 @@ int main(int argc, char** argv) {
     else if (a == "--frame-cap") g_frame_cap = std::atoi(v.c_str());
     else if (a == "--ransac-px") g_ransac_px = std::atof(v.c_str());
     else if (a == "--max-rms") g_max_rms = std::atof(v.c_str());
+    else if (a == "--min-inlier-ratio") g_min_ratio = std::atof(v.c_str());
     else if (a == "--ext-gap") g_ext_gap = std::atof(v.c_str());
     else if (a == "--refined-fraction") g_refined_fraction = std::atof(v.c_str());
     else if (a == "--planar-thickness") g_planar_thickness = std::atof(v.c_str());

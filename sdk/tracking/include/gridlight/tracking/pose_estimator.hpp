@@ -304,6 +304,8 @@ struct PoseEstimatorOptions {
   // - Step 3c: a pose refused for its planar twin is kept when the patches, aligned from the pose
   //   and from the twin, either bring both onto one pose (within a degree) or fit one of them by
   //   appearance_rival_margin of the visible patches more.
+  // - Step 2d's floor on the map points a clustered pose explains (cluster_min_explained_fraction)
+  //   is not applied: faint keypoints repeat too seldom for it, and the patches judge the pose.
   // - Step 3e compares poses by located_score() (patches found within alignment_threshold_px of
   //   where a pose puts them) instead of the agreement, which blank paper gives any pose.
   bool patch_refinement = false;
