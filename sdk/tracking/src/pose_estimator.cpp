@@ -88,6 +88,9 @@ void PoseEstimatorOptions::check() const {
     throw InvalidArgument("pose: appearance_rival_margin must be in (0, 1]");
   }
   if (alignment_rounds < 1) throw InvalidArgument("pose: alignment_rounds must be >= 1");
+  if (!(patch_refinement_min_fraction >= 0 && patch_refinement_min_fraction <= 1)) {
+    throw InvalidArgument("pose: patch_refinement_min_fraction must be in [0, 1]");
+  }
   if (!(alignment_threshold_px > 0)) throw InvalidArgument("pose: alignment_threshold_px must be > 0");
   if (alignment_min_patches < 4) throw InvalidArgument("pose: alignment_min_patches must be >= 4");
   if (!(alignment_min_fraction >= 0 && alignment_min_fraction <= 1)) {
@@ -513,6 +516,11 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     timer.lap(est.timings, "refinement");
     if (!on_patches.aligned || on_patches.patches < options_.alignment_min_patches ||
         !(on_patches.patches >= options_.alignment_min_fraction * on_patches.visible)) {
+      est.reason = TrackingReason::kImplausiblePose;
+      return est;
+    }
+    const AppearanceScore located = located_score(frame.half_resolution(), on_patches.pose.cam_from_world);
+    if (!(located.agreeing >= options_.patch_refinement_min_fraction * located.visible)) {
       est.reason = TrackingReason::kImplausiblePose;
       return est;
     }

@@ -323,6 +323,9 @@ TEST(Session, MapsAFaintSurfaceAtTheFaintThresholdAndPlacesItsPosesOnThePatches)
   bad = {};
   bad.faint.max_rms_px = -1;
   EXPECT_THROW(bad.check(), InvalidArgument);
+  bad = {};
+  bad.tracker.pose.patch_refinement_min_fraction = 1.5;
+  EXPECT_THROW(bad.check(), InvalidArgument);
 
   SessionOptions o;
   o.tracker.independent = true;
@@ -352,6 +355,7 @@ TEST(Session, MapsAFaintSurfaceAtTheFaintThresholdAndPlacesItsPosesOnThePatches)
   ASSERT_TRUE(r.has_pose()) << to_string(r.reason);
   EXPECT_TRUE(r.patch_refined);
   EXPECT_GE(r.refined_patches, PoseEstimatorOptions{}.alignment_min_patches);
+  EXPECT_GE(r.refined_patches, PoseEstimatorOptions{}.alignment_min_fraction * r.refinement_visible);
   EXPECT_GT(r.timings.get("refinement"), 0.0);
   const RigidTransform truth{warp.R, {0, 0, 0}};
   EXPECT_LT(rotation_error_deg(*r.cam_from_world, truth), 0.5);

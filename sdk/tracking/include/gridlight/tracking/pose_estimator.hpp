@@ -300,7 +300,11 @@ struct PoseEstimatorOptions {
   // - Step 3c'', after step 3c': the pose is refined on the map's appearance patches alone
   //   (alignment_rounds rounds as in step 3c', without the keypoints) and replaced by that pose
   //   when the last round fits alignment_min_patches patches and alignment_min_fraction of those
-  //   visible; otherwise it is refused (kImplausiblePose). Then steps 3d-3e judge it.
+  //   visible, and when the frame then shows patch_refinement_min_fraction of the visible
+  //   patches where it puts them (located_score); otherwise it is refused (kImplausiblePose).
+  //   Then steps 3d-3e judge it. The floor stands on one sheet: over 1,158 posed rig-a view-09
+  //   warps the right poses located 0.50 or more, the three wrong ones (4-5 deg off, the
+  //   patches aligned onto look-alike lines) 0.28-0.38.
   // - Step 3c: a pose refused for its planar twin is kept when the patches, aligned from the pose
   //   and from the twin, either bring both onto one pose (within a degree) or fit one of them by
   //   appearance_rival_margin of the visible patches more.
@@ -309,6 +313,7 @@ struct PoseEstimatorOptions {
   // - Step 3e compares poses by located_score() (patches found within alignment_threshold_px of
   //   where a pose puts them) instead of the agreement, which blank paper gives any pose.
   bool patch_refinement = false;
+  double patch_refinement_min_fraction = 0.45;
 
   // Throws InvalidArgument naming the field.
   void check() const;
