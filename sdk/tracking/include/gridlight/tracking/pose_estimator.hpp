@@ -296,7 +296,7 @@ struct PoseEstimatorOptions {
   // at Hessian 15 sit ~1 px from their true place, the board's corners 0.5 px) give poses 1-4 deg
   // off that fit them better than the truth does; the patches, located to a fraction of a pixel
   // over all the surface in view, place the pose instead. Needs the frame (estimate() without one
-  // runs none of this). Three changes:
+  // runs none of this). Four changes:
   // - Step 3c'', after step 3c': the pose is refined on the map's appearance patches alone
   //   (alignment_rounds rounds as in step 3c', without the keypoints) and replaced by that pose
   //   when the last round fits alignment_min_patches patches and alignment_min_fraction of those

@@ -12,7 +12,8 @@
 // frame at scan time.
 //
 // Errors: frames of a size or type other than the rig camera's -> InvalidArgument; track() before
-// a map exists -> InvalidState; a scan whose surface anchors too few keypoints -> InvalidArgument
+// a map exists -> InvalidState; a scan whose surface anchors too few keypoints, also at the
+// faint-texture threshold (FaintTextureOptions) -> InvalidArgument
 // (the session keeps its previous map, if any); a corrupt map file -> FileError.
 // Sessions share nothing: run one per thread.
 
