@@ -81,20 +81,12 @@ std::optional<PoseEstimator::AlignedPose> PoseEstimator::align_by_appearance(App
     return std::nullopt;
   }
   // The keypoint pairs, recounted on the aligned pose: it must keep most of what it started from.
-  out.pose.cam_from_world = joint.pose.cam_from_world;
-  const std::vector<double> r = residuals(points, pixels, map_->camera, joint.pose.cam_from_world);
-  double sum = 0;
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    if (r[i] < options_.ransac_threshold_px) {
-      out.pose.inliers.push_back(static_cast<int>(i));
-      sum += r[i] * r[i];
-    }
-  }
+  out.pose = recount_inliers(points, pixels, map_->camera, joint.pose.cam_from_world,
+                             [&](std::size_t) { return options_.ransac_threshold_px; });
   if (out.pose.inliers.empty() ||
       !(out.pose.inliers.size() >= options_.weak_seed_kept_fraction * refined.inliers.size())) {
     return std::nullopt;
   }
-  out.pose.rms_px = std::sqrt(sum / out.pose.inliers.size());
   return out;
 }
 

@@ -524,20 +524,11 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
       est.reason = TrackingReason::kImplausiblePose;
       return est;
     }
-    refined.cam_from_world = on_patches.pose.cam_from_world;
+    // The keypoint inliers and their RMS, recounted on the placed pose.
+    refined = recount_inliers(points, pixels, map_->camera, on_patches.pose.cam_from_world,
+                              [&](std::size_t) { return options_.ransac_threshold_px; });
     est.sigma = on_patches.sigma;
     est.patch_refined = true;
-    // The keypoint inliers and their RMS, recounted on the refined pose.
-    const std::vector<double> r = residuals(points, pixels, map_->camera, refined.cam_from_world);
-    refined.inliers.clear();
-    double sum = 0;
-    for (std::size_t i = 0; i < r.size(); ++i) {
-      if (r[i] < options_.ransac_threshold_px) {
-        refined.inliers.push_back(static_cast<int>(i));
-        sum += r[i] * r[i];
-      }
-    }
-    refined.rms_px = refined.inliers.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(refined.inliers.size()));
     est.inliers = static_cast<int>(refined.inliers.size());
     est.rms_px = refined.rms_px;
   }

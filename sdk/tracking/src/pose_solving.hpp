@@ -70,6 +70,25 @@ std::vector<MatchT> closest_per_key(const std::vector<MatchT>& matches, const Ke
   return unique;
 }
 
+// The pairs within `threshold_of(i)` px of where `cam_from_world` puts them, and their RMS.
+template <class ThresholdOf>
+RefinedPose recount_inliers(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
+                            const CameraIntrinsics& camera, const RigidTransform& cam_from_world,
+                            const ThresholdOf& threshold_of) {
+  RefinedPose out;
+  out.cam_from_world = cam_from_world;
+  const std::vector<double> r = residuals(points, pixels, camera, cam_from_world);
+  double sum = 0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (r[i] < threshold_of(i)) {
+      out.inliers.push_back(static_cast<int>(i));
+      sum += r[i] * r[i];
+    }
+  }
+  out.rms_px = out.inliers.empty() ? 0.0 : std::sqrt(sum / out.inliers.size());
+  return out;
+}
+
 // refine_pose with an inlier threshold per pair (`threshold_of(i)`, px).
 template <class ThresholdOf>
 RefinedPose refine_pose_with(const std::vector<cv::Point3f>& points, const std::vector<cv::Point2f>& pixels,
@@ -91,16 +110,7 @@ RefinedPose refine_pose_with(const std::vector<cv::Point3f>& points, const std::
     if (in_points.size() < 4) break;
     out.cam_from_world = fit_pose_lm(in_points, in_pixels, camera, out.cam_from_world, lm_iterations);
   }
-  const std::vector<double> r = residuals(points, pixels, camera, out.cam_from_world);
-  double sum = 0;
-  for (std::size_t i = 0; i < r.size(); ++i) {
-    if (r[i] < threshold_of(i)) {
-      out.inliers.push_back(static_cast<int>(i));
-      sum += r[i] * r[i];
-    }
-  }
-  out.rms_px = out.inliers.empty() ? 0.0 : std::sqrt(sum / out.inliers.size());
-  return out;
+  return recount_inliers(points, pixels, camera, out.cam_from_world, threshold_of);
 }
 
 // The RANSAC inliers solved again by SQPnP and refined on all the pairs: cv::solvePnPRansac
