@@ -44,6 +44,11 @@ PoseEstimator::PatchAlignment PoseEstimator::align_on_patches(const cv::Mat& fra
   return out;
 }
 
+bool PoseEstimator::holds_on_patches(const PatchAlignment& a) const {
+  return a.aligned && a.patches >= options_.alignment_min_patches &&
+         a.patches >= options_.alignment_min_fraction * a.visible;
+}
+
 AppearanceScore PoseEstimator::located_score(const cv::Mat& frame_half, const RigidTransform& pose) const {
   const AppearanceLocation located = appearance_.locate(frame_half, pose, options_.alignment);
   AppearanceScore out;
@@ -70,10 +75,7 @@ std::optional<PoseEstimator::AlignedPose> PoseEstimator::align_by_appearance(App
   if (!joint.aligned) return std::nullopt;
   est.aligned_patches = joint.patches;
   est.alignment_visible = joint.visible;
-  if (joint.patches < options_.alignment_min_patches ||
-      !(joint.patches >= options_.alignment_min_fraction * joint.visible)) {
-    return std::nullopt;
-  }
+  if (!holds_on_patches(joint)) return std::nullopt;
   AlignedPose out;
   out.sigma = joint.sigma;
   if (!(out.sigma.position_percent <= limit)) return std::nullopt;

@@ -514,13 +514,10 @@ PoseEstimate PoseEstimator::finish_pose(const std::vector<cv::KeyPoint>& keypoin
     est.refined_patches = on_patches.patches;
     est.refinement_visible = on_patches.visible;
     timer.lap(est.timings, "refinement");
-    if (!on_patches.aligned || on_patches.patches < options_.alignment_min_patches ||
-        !(on_patches.patches >= options_.alignment_min_fraction * on_patches.visible)) {
-      est.reason = TrackingReason::kImplausiblePose;
-      return est;
-    }
-    const AppearanceScore located = located_score(frame.half_resolution(), on_patches.pose.cam_from_world);
-    if (!(located.agreeing >= options_.patch_refinement_min_fraction * located.visible)) {
+    // Fit by the patches, then shown by the frame where the placed pose puts them (the floor).
+    if (!holds_on_patches(on_patches) ||
+        !(located_score(frame.half_resolution(), on_patches.pose.cam_from_world).fraction() >=
+          options_.patch_refinement_min_fraction)) {
       est.reason = TrackingReason::kImplausiblePose;
       return est;
     }

@@ -288,10 +288,12 @@ PoseEstimator::WeakSeedPose PoseEstimator::cluster_seed_pose(const std::vector<c
   // view that the frame does not show (rig-a: 100 of 254 explained, the true pose 78 of 125).
   // Faint keypoints repeat too seldom for that count (right clustered poses of rig-a view 09
   // explain 40-67 %): with patch_refinement the patches judge the pose instead (steps 3c'', 3e).
-  const Evidence own = evidence(keypoints, best.pose.cam_from_world);
-  if (!options_.patch_refinement && own.explained < options_.cluster_min_explained_fraction * own.in_view) {
-    *refusal = TrackingReason::kLowInlierRatio;
-    return {};
+  if (!options_.patch_refinement) {
+    const Evidence own = evidence(keypoints, best.pose.cam_from_world);
+    if (own.explained < options_.cluster_min_explained_fraction * own.in_view) {
+      *refusal = TrackingReason::kLowInlierRatio;
+      return {};
+    }
   }
   return best;
 }

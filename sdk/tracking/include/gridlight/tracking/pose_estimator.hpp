@@ -513,6 +513,9 @@ class PoseEstimator {
   // The patches visible under `pose` (located with room to slide) and, as `agreeing`, those the
   // frame shows within alignment_threshold_px of where the pose puts them (AppearanceModel::locate).
   AppearanceScore located_score(const cv::Mat& frame_half, const RigidTransform& pose) const;
+  // Whether an alignment's last round fits alignment_min_patches patches and alignment_min_fraction
+  // of those visible (steps 3c' and 3c'').
+  bool holds_on_patches(const PatchAlignment& a) const;
   PatchAlignment align_on_patches(const cv::Mat& frame_half, const RigidTransform& start,
                                   std::vector<cv::Point3f> keypoint_points,
                                   std::vector<cv::Point2f> keypoint_pixels) const;
