@@ -39,6 +39,8 @@
 //                 max_position_sigma_percent, max_rotation_sigma_deg, strict_max_position_sigma_percent.
 //   --map-hessian H, --frame-hessian H, --frame-cap N  the SURF thresholds of the map and the
 //                 frames, the frames' keypoint cap (SessionOptions::map_features, frame_features).
+//                 A map built below the map threshold is tracked as faint (SessionOptions::faint).
+//   --max-rms P, --min-inlier-ratio R  PoseEstimatorOptions::max_rms_px, min_inlier_ratio.
 //   --evidence 1|2  per frame that passes the verdict (pairs: all; rotation: gross, refused or with
 //                 a rival explaining half as much), the map points the pose and its best rival
 //                 explain, and both errors; rotation: the distribution of rival / winner. 2: also
